@@ -1,0 +1,88 @@
+"""The one place that owns numba options.
+
+Kernels are written as plain Python functions decorated with :func:`kernel`
+(numba's ``register_jitable``): they stay callable from Python, and a jitted
+factory closure that captures them inlines them. Factories compile their
+closures with :func:`compile_closure`, which caches on disk.
+
+Why this shape: numba keys the disk cache of a closure on the pickled values
+of its captured variables. A captured numba *dispatcher* pickles with a
+per-process id, so the cache would miss in every new process; a captured
+``register_jitable`` function pickles by reference (module and name) and the
+cache hits. Pickling by reference does not see edits to the kernel's source,
+so every factory also captures a :func:`source_fingerprint` of the kernels'
+files: editing a kernel changes the key and forces a recompile.
+
+No ``fastmath`` flags: a blow-up must surface as a non-finite number that the
+callers detect, not be optimised away (``nnan``/``ninf``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import types
+
+import numba
+from numba.extending import register_jitable
+
+#: numba options shared by every compiled kernel in stchaos.
+JIT_OPTIONS = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
+
+
+def kernel(fn):
+    """Mark ``fn`` as a kernel that jitted factories may call (and inline).
+
+    The function remains an ordinary Python function, so it can also be
+    called on NumPy arrays directly (slowly) for debugging.
+    """
+    return register_jitable(fn)
+
+
+def compile_closure(fn):
+    """Compile a factory's closure with the project's numba options."""
+    return numba.njit(**JIT_OPTIONS)(fn)
+
+
+def jit(fn):
+    """Compile a module-level function with the project's numba options."""
+    return numba.njit(**JIT_OPTIONS)(fn)
+
+
+def _source_files(fn, seen: set, depth: int = 2) -> set[str]:
+    """Source files of ``fn`` and of the module-level functions it calls."""
+    files: set[str] = set()
+    fn = getattr(fn, "py_func", fn)
+    if not isinstance(fn, types.FunctionType) or id(fn) in seen:
+        return files
+    seen.add(id(fn))
+    try:
+        files.add(inspect.getsourcefile(fn) or "")
+    except TypeError:
+        return files
+    if depth > 0:
+        for name in fn.__code__.co_names:
+            target = fn.__globals__.get(name)
+            if isinstance(target, types.FunctionType) or hasattr(target, "py_func"):
+                files |= _source_files(target, seen, depth - 1)
+    return files
+
+
+def source_fingerprint(*fns) -> str:
+    """A short hash of the source files that define ``fns`` and their callees.
+
+    Factories capture it so that the on-disk cache of a closure is keyed on
+    the kernel sources it inlines, not only on their names.
+    """
+    seen: set = set()
+    files: set[str] = set()
+    for fn in fns:
+        files |= _source_files(fn, seen)
+    digest = hashlib.sha256()
+    for path in sorted(f for f in files if f):
+        try:
+            with open(path, "rb") as handle:
+                digest.update(handle.read())
+        except OSError:
+            digest.update(path.encode())
+    return digest.hexdigest()[:16]

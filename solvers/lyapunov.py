@@ -1,0 +1,273 @@
+"""The QR engine: Lyapunov spectra by repeated re-orthonormalisation.
+
+Works on a prebuilt :class:`solvers.steppers.Stepper`, so that sweeps reuse
+compiled kernels. The state first relaxes onto the attractor (state
+transient), then ``k`` random orthonormal tangent vectors align with the
+leading Oseledets directions (tangent transient, exponents discarded), then
+the averaging phase records ``log|R_ii| / tau`` of every QR interval of
+length ``tau``: the *local exponents*. Their means are the exponents; their
+spread gives the error bars.
+
+References
+----------
+.. [1] G. Benettin, L. Galgani, A. Giorgilli, J.-M. Strelcyn, Meccanica 15,
+   9 and 21 (1980).
+.. [2] I. Shimada, T. Nagashima, "A numerical approach to ergodic problem of
+   dissipative dynamical systems", Prog. Theor. Phys. 61, 1605 (1979).
+.. [3] H. Flyvbjerg, H. G. Petersen, "Error estimates on averages of
+   correlated data", J. Chem. Phys. 91, 461 (1989): batch means.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .steppers import IntegrationError, Stepper
+
+#: Default number of batches for the batch-means error bars.
+N_BATCHES = 20
+
+
+@dataclass
+class LyapunovResult:
+    """Exponents with their error bars and the record they came from.
+
+    Attributes
+    ----------
+    exponents : ndarray, shape (k,)
+        Mean local exponents, descending (per time unit; maps: per iteration).
+    stderr : ndarray, shape (k,)
+        Standard error of each exponent, by :attr:`error_method`.
+    local_exponents : ndarray, shape (n_intervals, k)
+        ``log|R_ii| / interval_time`` of every QR interval of the averaging
+        phase, columns ordered as :attr:`exponents`.
+    interval_time : float
+        Length of one QR interval.
+    t_averaged : float
+        Length of the averaging phase actually run.
+    mean_divergence : float
+        Time average of the divergence (maps: of ``log|det J|``) along the
+        same trajectory; equals the sum of the full spectrum.
+    error_method : str
+        How :attr:`stderr` was estimated.
+    stop_reason : str
+        ``"t_total"`` (ran to the end) or ``"tol"`` (every exponent known to ``tol``).
+    state, tangent : ndarray
+        Final state and orthonormal tangent vectors (to continue a run).
+    """
+
+    exponents: np.ndarray
+    stderr: np.ndarray
+    local_exponents: np.ndarray
+    interval_time: float
+    t_averaged: float
+    mean_divergence: float
+    error_method: str
+    stop_reason: str
+    state: np.ndarray = field(repr=False)
+    tangent: np.ndarray = field(repr=False)
+
+    @property
+    def n_intervals(self) -> int:
+        return self.local_exponents.shape[0]
+
+
+def batch_means(local: np.ndarray, n_batches: int = N_BATCHES):
+    """Means and standard errors of correlated samples by non-overlapping batches.
+
+    Parameters
+    ----------
+    local : ndarray, shape (n, k)
+        Samples in time order.
+    n_batches : int
+        Number of batches; the tail that does not fill a batch is left out
+        of the error estimate only.
+
+    Returns
+    -------
+    stderr : ndarray, shape (k,)
+    method : str
+    """
+    n = local.shape[0]
+    b = min(n_batches, n)
+    if b < 2:
+        raise ValueError("need at least 2 intervals for an error bar")
+    size = n // b
+    means = local[: b * size].reshape(b, size, -1).mean(axis=1)
+    return means.std(axis=0, ddof=1) / math.sqrt(b), f"batch means ({b} batches of {size} intervals)"
+
+
+def random_orthonormal(dim: int, k: int, rng: np.random.Generator, project=None) -> np.ndarray:
+    """``k`` random orthonormal vectors in ``R^dim`` (optionally projected first)."""
+    V = rng.standard_normal((dim, k))
+    if project is not None:
+        project(V)
+    Q, _ = np.linalg.qr(V)
+    return np.ascontiguousarray(Q)
+
+
+def lyapunov_spectrum(
+    stepper: Stepper,
+    y0: np.ndarray,
+    k: int,
+    *,
+    t_total: float,
+    t_transient: float = 0.0,
+    t_align: float = 0.0,
+    qr_every: int = 1,
+    rng: np.random.Generator | None = None,
+    tol: float | None = None,
+    n_batches: int = N_BATCHES,
+    progress: Callable[[str, float, float], None] | None = None,
+) -> LyapunovResult:
+    """The ``k`` leading Lyapunov exponents of the map or flow behind ``stepper``.
+
+    Parameters
+    ----------
+    stepper : Stepper
+        The scheme and model (with its step ``dt``).
+    y0 : ndarray
+        Initial state.
+    k : int
+        Number of exponents, ``1 <= k <= kernels.tangent_dim``.
+    t_total : float
+        Length of the averaging phase (the maximum, with ``tol``).
+    t_transient : float
+        State transient before the tangent vectors start.
+    t_align : float
+        Tangent transient: QR intervals whose exponents are discarded.
+    qr_every : int
+        Steps per QR interval.
+    rng : numpy.random.Generator
+        Source of the random initial tangent vectors.
+    tol : float, optional
+        Stop as soon as every standard error is at most ``tol`` (checked
+        after each chunk, once at least ``2 * n_batches`` intervals exist).
+    n_batches : int
+        Batches for the batch-means error bars.
+    progress : callable, optional
+        ``progress(phase, done, total)`` in time units, after each chunk.
+
+    Returns
+    -------
+    LyapunovResult
+
+    Raises
+    ------
+    ValueError
+        On inconsistent arguments.
+    IntegrationError
+        If the state or the tangent vectors become non-finite; its
+        ``partial`` attribute holds the result of the completed intervals
+        (or None before the averaging phase).
+    """
+    kern = stepper.kernels
+    dt = stepper.dt
+    k, m = int(k), int(qr_every)
+    if not 1 <= k <= kern.tangent_dim:
+        raise ValueError(
+            f"number of exponents must be between 1 and the tangent dimension "
+            f"{kern.tangent_dim}, got {k}"
+        )
+    if m < 1:
+        raise ValueError(f"qr_every must be a positive integer, got {qr_every}")
+    for name, value in (("t_total", t_total), ("t_transient", t_transient), ("t_align", t_align)):
+        if not math.isfinite(value) or value < 0 or (name == "t_total" and value <= 0):
+            raise ValueError(f"{name} must be a {'positive' if name == 't_total' else 'non-negative'} finite time, got {value}")
+    tau = m * dt
+    n_avg = int(t_total / tau + 1e-9)
+    if n_avg < 4:
+        raise ValueError(
+            f"t_total={t_total:g} holds only {n_avg} QR intervals of {tau:g}; "
+            f"use t_total >= {4 * tau:g} (or a smaller qr_every)"
+        )
+    if tol is not None and not (tol > 0):
+        raise ValueError(f"tol must be positive, got {tol}")
+    rng = np.random.default_rng() if rng is None else rng
+    y = np.array(y0, dtype=np.float64, copy=True)
+    if y.shape != (kern.dim,):
+        raise ValueError(f"initial state must have shape ({kern.dim},), got {y.shape}")
+
+    def chunks(total):
+        size = max(1, total // 100)
+        done = 0
+        while done < total:
+            step = min(size, total - done)
+            yield done, step
+            done += step
+
+    # 1. state transient
+    n_tr = int(round(t_transient / dt))
+    empty = np.zeros((kern.dim, 0))
+    for done, step in chunks(n_tr):
+        completed, _, _ = stepper.run(y, empty, step, 1, qr=False)
+        if completed < step:
+            t_fail = (done + completed) * dt
+            raise _failure(f"the state became non-finite during the transient at t={t_fail:g}", t_fail, None)
+        if progress:
+            progress("transient", (done + step) * dt, n_tr * dt)
+
+    # 2. tangent transient
+    V = random_orthonormal(kern.dim, k, rng, kern.project_tangent)
+    n_al = int(round(t_align / tau))
+    for done, step in chunks(n_al):
+        completed, _, _ = stepper.run(y, V, step, m, qr=True)
+        if completed < step:
+            t_fail = n_tr * dt + (done + completed) * tau
+            raise _failure(f"the integration became non-finite while aligning the tangent vectors at t={t_fail:g}", t_fail, None)
+        if progress:
+            progress("align", (done + step) * tau, n_al * tau)
+
+    # 3. averaging
+    t0 = n_tr * dt + n_al * tau
+    log_r = np.empty((n_avg, k))
+    div = np.empty(n_avg)
+    filled = 0
+    stop_reason = "t_total"
+    for done, step in chunks(n_avg):
+        completed, lr, dv = stepper.run(y, V, step, m, qr=True)
+        log_r[done : done + completed] = lr[:completed]
+        div[done : done + completed] = dv[:completed]
+        filled = done + completed
+        if completed < step:
+            t_fail = t0 + filled * tau
+            partial = _result(log_r[:filled], div[:filled], tau, n_batches, "failed", y, V) if filled >= 2 else None
+            raise _failure(f"the integration became non-finite at t={t_fail:g}", t_fail, partial)
+        if progress:
+            progress("spectrum", filled * tau, n_avg * tau)
+        if tol is not None and filled >= 2 * n_batches and filled < n_avg:
+            stderr, _ = batch_means(log_r[:filled] / tau, n_batches)
+            if np.all(stderr <= tol):
+                stop_reason = "tol"
+                break
+    return _result(log_r[:filled], div[:filled], tau, n_batches, stop_reason, y, V)
+
+
+def _result(log_r, div, tau, n_batches, stop_reason, y, V) -> LyapunovResult:
+    local = log_r / tau
+    t_avg = local.shape[0] * tau
+    exponents = log_r.sum(axis=0) / t_avg
+    stderr, method = batch_means(local, n_batches)
+    order = np.argsort(-exponents, kind="stable")
+    return LyapunovResult(
+        exponents=exponents[order],
+        stderr=stderr[order],
+        local_exponents=local[:, order],
+        interval_time=tau,
+        t_averaged=t_avg,
+        mean_divergence=float(div.sum() / t_avg),
+        error_method=method,
+        stop_reason=stop_reason,
+        state=y.copy(),
+        tangent=V.copy(),
+    )
+
+
+def _failure(message, time, partial) -> IntegrationError:
+    err = IntegrationError(message, time, 0 if partial is None else partial.n_intervals)
+    err.partial = partial
+    return err

@@ -1,0 +1,294 @@
+"""Time steppers that advance a state together with its exact tangent.
+
+Every scheme implements one operation, :meth:`Stepper.run`: advance the
+state ``y`` and a block of tangent vectors ``V`` through ``n_intervals``
+intervals of ``m`` steps, optionally re-orthonormalising ``V`` by QR after
+each interval and recording ``log|R_ii|``. The tangent step is the
+derivative of the state step itself (discretise, then linearise), evaluated
+on the same stages, so the exponents are those of the map actually iterated.
+With zero tangent vectors the same call advances the state alone.
+
+Schemes register themselves by name in :data:`SCHEMES`; the generic tests
+run over all of them.
+
+References
+----------
+.. [1] G. Benettin, L. Galgani, A. Giorgilli, J.-M. Strelcyn, "Lyapunov
+   characteristic exponents for smooth dynamical systems and for Hamiltonian
+   systems; a method for computing all of them", Meccanica 15 (1980).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from .jit import compile_closure, kernel, source_fingerprint
+from .system import Kernels
+
+#: name -> Stepper subclass
+SCHEMES: dict[str, type["Stepper"]] = {}
+
+
+class IntegrationError(RuntimeError):
+    """The state or the tangent vectors stopped being finite.
+
+    Attributes
+    ----------
+    time : float
+        Time (or iteration) at the start of the interval that failed.
+    completed : int
+        Number of intervals completed before the failure.
+    """
+
+    def __init__(self, message: str, time: float, completed: int):
+        super().__init__(message)
+        self.time = time
+        self.completed = completed
+
+
+class Stepper:
+    """Base class: owns argument checks and the result status; a scheme supplies ``_run``.
+
+    Parameters
+    ----------
+    kernels : Kernels
+        The model.
+    dt : float
+        Step size (ignored for maps, whose step is one iteration).
+    """
+
+    name = ""
+    kinds: tuple = ("flow",)
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.name:
+            SCHEMES[cls.name] = cls
+
+    def __init__(self, kernels: Kernels, dt: float = 1.0):
+        if kernels.kind not in self.kinds:
+            raise ValueError(
+                f"scheme '{self.name}' integrates {'/'.join(self.kinds)} systems, "
+                f"not a {kernels.kind}"
+            )
+        dt = 1.0 if kernels.kind == "map" else float(dt)
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive finite number, got {dt}")
+        self.kernels = kernels
+        self.dt = dt
+        self._mean_free = np.asarray(kernels.mean_free_fields, dtype=np.int64)
+
+    def run(self, y, V, n_intervals: int, m: int, qr: bool = True):
+        """Advance ``y`` and ``V`` in place.
+
+        Parameters
+        ----------
+        y : ndarray, shape (dim,)
+            State, float64, C-contiguous; updated in place.
+        V : ndarray, shape (dim, k)
+            Tangent vectors; updated in place (orthonormal on return if ``qr``).
+        n_intervals, m : int
+            Number of intervals and steps per interval.
+        qr : bool
+            Re-orthonormalise after each interval and record ``log|R_ii|``.
+
+        Returns
+        -------
+        completed : int
+            Intervals completed; fewer than ``n_intervals`` means the state or
+            the tangent vectors became non-finite in the next one.
+        log_r : ndarray, shape (n_intervals, k)
+            ``log|R_ii|`` of each interval's QR (rows past ``completed`` unset).
+        divergence : ndarray, shape (n_intervals,)
+            Integral of the divergence over each interval (maps: sum of
+            ``log|det J|``), for the sum check.
+        """
+        if y.dtype != np.float64 or not y.flags.c_contiguous or y.shape != (self.kernels.dim,):
+            raise ValueError(f"y must be a C-contiguous float64 array of shape ({self.kernels.dim},)")
+        if V.dtype != np.float64 or not V.flags.c_contiguous or V.ndim != 2 or V.shape[0] != y.size:
+            raise ValueError(f"V must be a C-contiguous float64 array of shape ({y.size}, k)")
+        n_intervals, m = int(n_intervals), int(m)
+        if n_intervals < 0 or m < 1:
+            raise ValueError("need n_intervals >= 0 and m >= 1")
+        log_r = np.zeros((n_intervals, V.shape[1]))
+        div = np.zeros(n_intervals)
+        completed = self._run(y, V, n_intervals, m, bool(qr and V.shape[1] > 0), log_r, div)
+        return int(completed), log_r, div
+
+    def advance(self, y, n_steps: int) -> int:
+        """Advance the state alone by ``n_steps``; returns the steps completed (all, unless non-finite)."""
+        completed, _, _ = self.run(y, np.zeros((y.size, 0)), n_steps, 1, qr=False)
+        return completed
+
+    def _run(self, y, V, n_intervals, m, qr, log_r, div):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+@functools.lru_cache(maxsize=None)
+def _make_rk4(rhs, tangent, divergence, fingerprint):
+    """Jitted RK4 for state and tangent block, with QR every ``m`` steps."""
+
+    def run(y, V, p, h, n_intervals, m, qr, n_fields, mean_free, log_r, div_out):
+        key = fingerprint  # noqa: F841  (keys the disk cache on the kernel sources)
+        n, k = V.shape
+        k1 = np.empty(n)
+        k2 = np.empty(n)
+        k3 = np.empty(n)
+        k4 = np.empty(n)
+        ys = np.empty(n)
+        K1 = np.empty((n, k))
+        K2 = np.empty((n, k))
+        K3 = np.empty((n, k))
+        K4 = np.empty((n, k))
+        Vs = np.empty((n, k))
+        for it in range(n_intervals):
+            acc = 0.0
+            for _ in range(m):
+                rhs(y, p, k1)
+                tangent(y, p, V, K1)
+                d1 = divergence(y, p)
+                for i in range(n):
+                    ys[i] = y[i] + 0.5 * h * k1[i]
+                    for j in range(k):
+                        Vs[i, j] = V[i, j] + 0.5 * h * K1[i, j]
+                rhs(ys, p, k2)
+                tangent(ys, p, Vs, K2)
+                d2 = divergence(ys, p)
+                for i in range(n):
+                    ys[i] = y[i] + 0.5 * h * k2[i]
+                    for j in range(k):
+                        Vs[i, j] = V[i, j] + 0.5 * h * K2[i, j]
+                rhs(ys, p, k3)
+                tangent(ys, p, Vs, K3)
+                d3 = divergence(ys, p)
+                for i in range(n):
+                    ys[i] = y[i] + h * k3[i]
+                    for j in range(k):
+                        Vs[i, j] = V[i, j] + h * K3[i, j]
+                rhs(ys, p, k4)
+                tangent(ys, p, Vs, K4)
+                d4 = divergence(ys, p)
+                for i in range(n):
+                    y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                    for j in range(k):
+                        V[i, j] += h / 6.0 * (K1[i, j] + 2.0 * K2[i, j] + 2.0 * K3[i, j] + K4[i, j])
+                acc += h / 6.0 * (d1 + 2.0 * d2 + 2.0 * d3 + d4)
+            div_out[it] = acc
+            if not _finish_interval(y, V, qr, n_fields, mean_free, log_r, it):
+                return it
+        return n_intervals
+
+    return compile_closure(run)
+
+
+@functools.lru_cache(maxsize=None)
+def _make_map(step, tangent, log_det, fingerprint):
+    """Jitted iteration of a map with its tangent map, QR every ``m`` iterations."""
+
+    def run(y, V, p, h, n_intervals, m, qr, n_fields, mean_free, log_r, div_out):
+        key = fingerprint  # noqa: F841
+        n, k = V.shape
+        y_next = np.empty(n)
+        V_next = np.empty((n, k))
+        for it in range(n_intervals):
+            acc = 0.0
+            for _ in range(m):
+                step(y, p, y_next)
+                tangent(y, p, V, V_next)
+                acc += log_det(y, p)
+                y[:] = y_next
+                V[:, :] = V_next
+            div_out[it] = acc
+            if not _finish_interval(y, V, qr, n_fields, mean_free, log_r, it):
+                return it
+        return n_intervals
+
+    return compile_closure(run)
+
+
+@kernel
+def _finish_interval(y, V, qr, n_fields, mean_free, log_r, it):
+    """End of an interval: finiteness check, mean projection, QR. False on failure."""
+    for i in range(y.size):
+        if not math.isfinite(y[i]):
+            return False
+    n, k = V.shape
+    if k == 0:
+        return True
+    npts = n // n_fields
+    for f in mean_free:
+        for j in range(k):
+            s = 0.0
+            for i in range(f * npts, (f + 1) * npts):
+                s += V[i, j]
+            s /= npts
+            for i in range(f * npts, (f + 1) * npts):
+                V[i, j] -= s
+    if qr:
+        for i in range(n):
+            for j in range(k):
+                if not math.isfinite(V[i, j]):
+                    return False
+        Q, R = np.linalg.qr(V)
+        for j in range(k):
+            r = abs(R[j, j])
+            if not (r > 0.0 and math.isfinite(r)):
+                return False
+            log_r[it, j] = math.log(r)
+        V[:, :] = Q
+    return True
+
+
+class _CompiledStepper(Stepper):
+    """A scheme whose whole loop is one jitted closure built by ``_factory``."""
+
+    _factory = None
+
+    def __init__(self, kernels: Kernels, dt: float = 1.0):
+        super().__init__(kernels, dt)
+        k = kernels
+        fp = source_fingerprint(k.rhs, k.tangent, k.divergence, _finish_interval)
+        self._kernel = type(self)._factory(k.rhs, k.tangent, k.divergence, fp)
+
+    def _run(self, y, V, n_intervals, m, qr, log_r, div):
+        return self._kernel(
+            y, V, self.kernels.params, self.dt, n_intervals, m, qr,
+            self.kernels.n_fields, self._mean_free, log_r, div,
+        )
+
+
+class RK4(_CompiledStepper):
+    """Classical fourth-order Runge–Kutta with its exact tangent (non-stiff flows).
+
+    The tangent stages are ``K_s = J(y_s) (V + c_s h K_{s-1})`` at the same
+    stage states ``y_s`` as the state step, so ``V`` is advanced by the
+    Jacobian of the RK4 map itself.
+    """
+
+    name = "rk4"
+    kinds = ("flow",)
+    _factory = staticmethod(_make_rk4)
+
+
+class MapIteration(_CompiledStepper):
+    """Iteration of a map ``y -> F(y)`` with its tangent map ``V -> DF(y) V``."""
+
+    name = "map"
+    kinds = ("map",)
+    _factory = staticmethod(_make_map)
+
+
+def make_stepper(scheme: str, kernels: Kernels, dt: float) -> Stepper:
+    """Build the stepper registered under ``scheme``."""
+    import solvers.etdrk4  # noqa: F401  (registers the exponential schemes)
+
+    try:
+        cls = SCHEMES[scheme]
+    except KeyError:
+        raise ValueError(
+            f"unknown scheme '{scheme}'; known: {', '.join(sorted(SCHEMES))}"
+        ) from None
+    return cls(kernels, dt)

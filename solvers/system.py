@@ -1,0 +1,92 @@
+"""The system protocol: what a stepper needs to know about a model.
+
+A model supplies *kernels* (functions marked with :func:`solvers.jit.kernel`)
+that work on plain float64 arrays and a parameter vector ``p``:
+
+``rhs(y, p, out)``
+    Flows: writes ``dy/dt`` into ``out``. Maps: writes the image of ``y``.
+``tangent(y, p, V, out)``
+    Writes ``J(y) @ V`` into ``out`` for a block ``V`` of shape ``(n, k)``,
+    matrix-free: ``J`` is never formed.
+``divergence(y, p)``
+    Flows: the trace of ``J(y)``. Maps: ``log|det J(y)|``. Used for the
+    self-check that the full spectrum sums to its time average.
+
+A semilinear flow ``dy/dt = L y + N(y)`` whose linear part is diagonal in
+Fourier space (periodic finite differences) can also supply, for the
+exponential integrators, ``nonlinear(y, p, out)``,
+``nonlinear_tangent(y, p, V, out)`` and the Fourier symbol of ``L``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Kernels:
+    """Kernels and static facts of one model, ready for a stepper.
+
+    Parameters
+    ----------
+    kind : {"flow", "map"}
+        Continuous time or discrete time.
+    dim : int
+        Number of state variables.
+    rhs, tangent, divergence : callable
+        See the module docstring.
+    params : ndarray
+        Parameter vector passed to every kernel (layout defined by the model).
+    nonlinear, nonlinear_tangent : callable, optional
+        The semilinear split, for exponential integrators.
+    linear_symbol : ndarray, optional
+        Shape ``(n_fields, n // 2 + 1)``: eigenvalues of ``L`` for the real
+        Fourier modes of each field (``numpy.fft.rfftfreq`` order). The state
+        is the fields one after another, each on ``n`` periodic points.
+    mean_free_fields : tuple of int
+        Fields whose spatial mean is conserved by the tangent dynamics and is
+        projected out of the tangent vectors (so that the conserved mean does
+        not add an exactly-zero exponent). The tangent space then has
+        ``dim - len(mean_free_fields)`` dimensions.
+    """
+
+    kind: str
+    dim: int
+    rhs: Callable
+    tangent: Callable
+    divergence: Callable
+    params: np.ndarray
+    nonlinear: Callable | None = None
+    nonlinear_tangent: Callable | None = None
+    linear_symbol: np.ndarray | None = None
+    mean_free_fields: tuple = field(default=())
+
+    def __post_init__(self):
+        if self.kind not in ("flow", "map"):
+            raise ValueError(f"kind must be 'flow' or 'map', not {self.kind!r}")
+        object.__setattr__(self, "params", np.ascontiguousarray(self.params, dtype=np.float64))
+
+    @property
+    def n_fields(self) -> int:
+        return 1 if self.linear_symbol is None else self.linear_symbol.shape[0]
+
+    @property
+    def tangent_dim(self) -> int:
+        """Dimension of the tangent space the exponents live in."""
+        return self.dim - len(self.mean_free_fields)
+
+    @property
+    def is_semilinear(self) -> bool:
+        return self.nonlinear is not None and self.linear_symbol is not None
+
+    def project_tangent(self, V: np.ndarray) -> np.ndarray:
+        """Remove the spatial mean of the ``mean_free_fields`` from ``V`` in place."""
+        if self.mean_free_fields:
+            n = self.dim // self.n_fields
+            blocks = V.reshape(self.n_fields, n, V.shape[-1])
+            for f in self.mean_free_fields:
+                blocks[f] -= blocks[f].mean(axis=0)
+        return V

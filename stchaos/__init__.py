@@ -1,0 +1,31 @@
+"""stchaos: chaos in spatially extended systems.
+
+Public API (imported lazily, so that ``stchaos --help`` stays fast)::
+
+    from stchaos import lyapunov_spectrum, get_system, SYSTEMS
+    res = lyapunov_spectrum("lorenz63", t_total=1e4)
+    res.exponents, res.stderr, res.kaplan_yorke_dimension
+"""
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "lyapunov_spectrum": ("stchaos.api", "lyapunov_spectrum"),
+    "SpectrumResult": ("stchaos.api", "SpectrumResult"),
+    "get_system": ("stchaos.systems", "get_system"),
+    "SYSTEMS": ("stchaos.systems", "SYSTEMS"),
+    "write_spectrum": ("stchaos.io", "write_spectrum"),
+    "InputError": ("stchaos.errors", "InputError"),
+    "IntegrationError": ("stchaos.errors", "IntegrationError"),
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        import importlib
+
+        module, attr = _EXPORTS[name]
+        return getattr(importlib.import_module(module), attr)
+    raise AttributeError(f"module 'stchaos' has no attribute {name!r}")

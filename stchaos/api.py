@@ -1,0 +1,247 @@
+"""The one-call Python API: ``lyapunov_spectrum("lorenz63")``.
+
+This is the upper tier of the two-tier Lyapunov API; the lower tier is
+:func:`solvers.lyapunov.lyapunov_spectrum`, which takes a prebuilt stepper
+(so that sweeps do not rebuild kernels).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from analysis.spectrum_measures import count_positive, kaplan_yorke_dimension, ks_entropy
+from solvers.lyapunov import LyapunovResult
+from solvers.lyapunov import lyapunov_spectrum as _engine
+from solvers.steppers import IntegrationError, make_stepper
+
+from .errors import InputError
+from .systems import System, get_system
+
+
+@dataclass
+class SpectrumResult:
+    """A Lyapunov spectrum with everything needed to reproduce and judge it.
+
+    Attributes
+    ----------
+    system : str
+    parameters : dict
+        Every model parameter, defaults included.
+    numerics : dict
+        scheme, dt, qr_every, t_transient, t_align, t_total (requested), k,
+        seed, tol, and the tangent-space convention.
+    lyapunov : LyapunovResult
+        The engine's result (local exponents of every interval included).
+    wall_s : float
+        Wall time of the whole call, kernel loading or compilation included.
+    status : str
+        ``"complete"``, or ``"failed: <reason>"`` for the part of a run that
+        was computed before it failed.
+    """
+
+    system: str
+    parameters: dict
+    numerics: dict
+    lyapunov: LyapunovResult
+    wall_s: float
+    status: str = "complete"
+    is_map: bool = False
+    full_spectrum: bool = field(default=False)
+
+    @property
+    def exponents(self) -> np.ndarray:
+        return self.lyapunov.exponents
+
+    @property
+    def stderr(self) -> np.ndarray:
+        return self.lyapunov.stderr
+
+    @property
+    def n_positive(self) -> int:
+        return count_positive(self.exponents, self.stderr)
+
+    @property
+    def kaplan_yorke_dimension(self) -> float | None:
+        return kaplan_yorke_dimension(self.exponents)
+
+    @property
+    def ks_entropy(self) -> float:
+        return ks_entropy(self.exponents)
+
+    @property
+    def sum_check(self) -> dict | None:
+        """Exponent sum against the mean divergence (full spectrum only)."""
+        if not self.full_spectrum:
+            return None
+        total = float(self.exponents.sum())
+        div = self.lyapunov.mean_divergence
+        return {"exponent_sum": total, "mean_divergence": div, "difference": total - div}
+
+    def to_dict(self) -> dict:
+        """The JSON contract of ``stchaos spectrum --json`` (see README)."""
+        return {
+            "system": self.system,
+            "parameters": self.parameters,
+            "exponents": self.exponents.tolist(),
+            "stderr": self.stderr.tolist(),
+            "n_positive": self.n_positive,
+            "kaplan_yorke_dimension": self.kaplan_yorke_dimension,
+            "ks_entropy": self.ks_entropy,
+            "sum_check": self.sum_check,
+            "t_total": self.lyapunov.t_averaged,
+            "wall_s": self.wall_s,
+            "units": "per iteration" if self.is_map else "per time unit",
+            "error_method": self.lyapunov.error_method,
+            "stop_reason": self.lyapunov.stop_reason,
+            "n_intervals": self.lyapunov.n_intervals,
+            "numerics": self.numerics,
+            "status": self.status,
+        }
+
+
+def _positive_time(name, value):
+    if value is None:
+        return None
+    value = float(value)
+    if not math.isfinite(value) or value < 0 or (name in ("dt", "t_total") and value == 0):
+        kind = "positive" if name in ("dt", "t_total") else "non-negative"
+        raise InputError(f"{name.replace('_', '-')} must be a {kind} finite number, got {value:g}")
+    return value
+
+
+def resolve_numerics(system: System, *, scheme=None, dt=None, exponents=None, t_transient=None,
+                     t_align=None, t_total=None, qr_every=None) -> dict:
+    """Fill in a system's default numerics and check the user's choices."""
+    spec = system.spec
+    num = spec.numerics
+    scheme = num.scheme if scheme is None else scheme
+    if scheme not in spec.schemes:
+        raise InputError(f"scheme '{scheme}' is not available for {spec.name}; use one of: {', '.join(spec.schemes)}")
+    if spec.kind == "map" and dt is not None and float(dt) != 1.0:
+        raise InputError(f"{spec.name} is a map: its step is one iteration, dt cannot be set")
+    dt = num.dt if dt is None else _positive_time("dt", dt)
+    t_total = num.t_total if t_total is None else _positive_time("t_total", t_total)
+    t_transient = num.t_transient if t_transient is None else _positive_time("t_transient", t_transient)
+    t_align = num.t_align if t_align is None else _positive_time("t_align", t_align)
+    tdim = system.kernels.tangent_dim
+    if exponents is None:
+        exponents = tdim if num.exponents is None else min(num.exponents, tdim)
+    if int(exponents) != exponents or not 1 <= exponents <= tdim:
+        raise InputError(
+            f"exponents must be an integer from 1 to the tangent dimension {tdim} of {spec.name}, got {exponents}"
+        )
+    if qr_every is None:
+        qr_every = max(1, int(round(num.qr_time / dt)))
+    if int(qr_every) != qr_every or qr_every < 1:
+        raise InputError(f"qr-every must be a positive integer number of steps, got {qr_every}")
+    tau = qr_every * dt
+    if t_total < 4 * tau:
+        raise InputError(
+            f"t-total {t_total:g} is shorter than 4 QR intervals of {tau:g}; use --t-total {4 * tau:g} or more"
+        )
+    convention = (
+        "tangent vectors mean-free in fields " + ",".join(map(str, system.kernels.mean_free_fields))
+        if system.kernels.mean_free_fields else "full tangent space"
+    )
+    return {
+        "scheme": scheme, "dt": dt, "qr_every": int(qr_every), "t_transient": t_transient,
+        "t_align": t_align, "t_total": t_total, "exponents": int(exponents),
+        "tangent_dim": tdim, "tangent_space": convention,
+    }
+
+
+def lyapunov_spectrum(
+    system: str | System,
+    params: dict | None = None,
+    *,
+    exponents: int | None = None,
+    dt: float | None = None,
+    t_transient: float | None = None,
+    t_align: float | None = None,
+    t_total: float | None = None,
+    qr_every: int | None = None,
+    seed: int = 0,
+    tol: float | None = None,
+    scheme: str | None = None,
+    progress: Callable[[str, float, float], None] | None = None,
+) -> SpectrumResult:
+    """Lyapunov spectrum of a built-in system by tangent propagation and QR.
+
+    Parameters
+    ----------
+    system : str or System
+        A name from ``stchaos.systems.SYSTEMS`` or a built system.
+    params : dict, optional
+        Parameter overrides (``{"rho": 30}``); only with a name.
+    exponents : int, optional
+        How many leading exponents (default: the system's default).
+    dt, t_transient, t_align, t_total, qr_every, scheme :
+        Numerics; ``None`` takes the system's defaults (``qr_every`` in steps).
+    seed : int
+        Seeds the initial state and the initial tangent vectors.
+    tol : float, optional
+        Stop once every standard error is at most ``tol`` (``t_total`` is
+        then the maximum averaging time).
+    progress : callable, optional
+        ``progress(phase, done, total)``.
+
+    Returns
+    -------
+    SpectrumResult
+
+    Raises
+    ------
+    InputError
+        Bad system, parameter or numerics (a ``ValueError``).
+    IntegrationError
+        The run became non-finite; ``err.partial`` is a SpectrumResult of what
+        was computed before (or None), and the message names a fix.
+    """
+    start = time.perf_counter()
+    if isinstance(system, str):
+        system = get_system(system, params)
+    elif params:
+        raise InputError("params can only be given with a system name")
+    if tol is not None and not (float(tol) > 0):
+        raise InputError(f"tol must be positive, got {tol}")
+    try:
+        seed = int(seed)
+    except (TypeError, ValueError):
+        raise InputError(f"seed must be an integer, got {seed!r}") from None
+    num = resolve_numerics(system, scheme=scheme, dt=dt, exponents=exponents, t_transient=t_transient,
+                           t_align=t_align, t_total=t_total, qr_every=qr_every)
+    num.update(seed=seed, tol=tol)
+    rng = np.random.default_rng(seed)
+    y0 = system.initial_state(rng)
+    stepper = make_stepper(num["scheme"], system.kernels, num["dt"])
+
+    def wrap(res: LyapunovResult, status="complete") -> SpectrumResult:
+        return SpectrumResult(
+            system=system.name, parameters=dict(system.values), numerics=num, lyapunov=res,
+            wall_s=time.perf_counter() - start, status=status, is_map=system.kernels.kind == "map",
+            full_spectrum=num["exponents"] == system.kernels.tangent_dim,
+        )
+
+    try:
+        with threadpool_limits(limits=1):
+            res = _engine(
+                stepper, y0, num["exponents"], t_total=num["t_total"], t_transient=num["t_transient"],
+                t_align=num["t_align"], qr_every=num["qr_every"], rng=rng, tol=tol, progress=progress,
+            )
+    except IntegrationError as err:
+        hint = (
+            f" with scheme {num['scheme']} and dt={num['dt']:g}; a smaller step would do, e.g. --dt {num['dt'] / 4:g}"
+            if system.kernels.kind == "flow" else " (the orbit escaped to infinity; try other parameters or seed)"
+        )
+        new = IntegrationError(str(err) + hint, err.time, err.completed)
+        new.partial = None if err.partial is None else wrap(err.partial, f"failed: {err}")
+        raise new from None
+    except ValueError as err:
+        raise InputError(str(err)) from None
+    return wrap(res)
