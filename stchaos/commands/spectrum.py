@@ -1,0 +1,73 @@
+"""``stchaos spectrum SYSTEM``: Lyapunov spectrum by exact tangent propagation and QR."""
+
+import json
+
+from ..errors import IntegrationError
+from .common import Progress, finite_float, fmt, parse_set
+
+
+def register(sub):
+    p = sub.add_parser("spectrum", help="Lyapunov spectrum by tangent propagation and QR",
+                       description="Lyapunov spectrum of a built-in system by exact tangent propagation and QR.")
+    p.add_argument("system", help="system name (see 'stchaos systems')")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
+    p.add_argument("--exponents", type=int, metavar="K", help="number of leading exponents (default: system's)")
+    p.add_argument("--dt", type=finite_float, help="time step")
+    p.add_argument("--scheme", help="time stepper (default: system's; see 'stchaos systems')")
+    p.add_argument("--t-transient", type=finite_float, metavar="T", help="state transient before the tangent vectors start")
+    p.add_argument("--t-align", type=finite_float, metavar="T", help="tangent transient, exponents discarded")
+    p.add_argument("--t-total", type=finite_float, metavar="T", help="averaging time (the maximum with --tol)")
+    p.add_argument("--qr-every", type=int, metavar="M", help="steps between QR re-orthonormalisations")
+    p.add_argument("--seed", type=int, default=0, help="seed of the initial state and tangent vectors (default 0)")
+    p.add_argument("--tol", type=finite_float, metavar="X", help="stop when every standard error is <= X")
+    p.add_argument("--out", metavar="FILE.h5", help="write the result and the local exponents to HDF5")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def print_spectrum(res) -> None:
+    d = res.to_dict()
+    print(f"{d['system']}: {len(d['exponents'])} exponents ({d['units']}), "
+          f"averaged over {d['t_total']:g} ({d['n_intervals']} QR intervals), {d['wall_s']:.2f} s")
+    print(f"{'i':>4s} {'exponent':>14s} {'stderr':>10s}")
+    for i, (lam, err) in enumerate(zip(d["exponents"], d["stderr"]), 1):
+        print(f"{i:4d} {lam:14.6f} {err:10.2g}")
+    print(f"positive: {d['n_positive']}   Kaplan-Yorke dimension: {fmt(d['kaplan_yorke_dimension'])}   "
+          f"KS entropy: {fmt(d['ks_entropy'])}")
+    if d["sum_check"]:
+        sc = d["sum_check"]
+        print(f"sum check: exponent sum {sc['exponent_sum']:.6f}, mean divergence {sc['mean_divergence']:.6f}")
+    print(f"error bars: {d['error_method']}")
+
+
+def run(args) -> int:
+    from .. import api, io
+
+    if args.out:
+        io.check_writable(args.out)
+    progress = Progress.for_args(args)
+    try:
+        res = api.lyapunov_spectrum(
+            args.system, parse_set(args.set), exponents=args.exponents, dt=args.dt,
+            t_transient=args.t_transient, t_align=args.t_align, t_total=args.t_total,
+            qr_every=args.qr_every, seed=args.seed, tol=args.tol, scheme=args.scheme,
+            progress=progress,
+        )
+    except IntegrationError as err:
+        progress.close()
+        partial = getattr(err, "partial", None)
+        if args.out and partial is not None:
+            io.write_spectrum(args.out, partial)
+            raise IntegrationError(
+                f"{err}; the {partial.lyapunov.n_intervals} intervals computed before are in {args.out}",
+                err.time, err.completed) from None
+        raise
+    progress.close()
+    if args.out:
+        io.write_spectrum(args.out, res)
+    if args.json:
+        print(json.dumps(res.to_dict()))
+    else:
+        print_spectrum(res)
+    return 0

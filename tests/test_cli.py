@@ -1,0 +1,76 @@
+"""The command line: JSON contract, HDF5 output, one-line errors with exit status 2."""
+
+import json
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from stchaos.cli import main
+
+JSON_KEYS = {"system", "parameters", "exponents", "stderr", "n_positive", "kaplan_yorke_dimension",
+             "ks_entropy", "sum_check", "t_total", "wall_s"}
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "stchaos", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_spectrum_json_and_hdf5(tmp_path, capsys):
+    out = tmp_path / "l63.h5"
+    assert main(["spectrum", "lorenz63", "--t-total", "200", "--json", "--out", str(out), "--set", "rho=28"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert JSON_KEYS <= set(d)
+    assert d["system"] == "lorenz63" and d["parameters"]["rho"] == 28.0
+    assert d["exponents"] == sorted(d["exponents"], reverse=True)
+    assert d["sum_check"]["mean_divergence"] == pytest.approx(-(10 + 1 + 8 / 3))
+    with h5py.File(out, "r") as f:
+        assert f.attrs["system"] == "lorenz63" and f.attrs["status"] == "complete"
+        assert f["parameters"].attrs["sigma"] == 10.0
+        np.testing.assert_allclose(f["exponents"][()], d["exponents"])
+        local = f["local_exponents"]
+        assert local.shape == (2000, 3) and local.attrs["interval_time"] == pytest.approx(0.1)
+        np.testing.assert_allclose(local[()].mean(axis=0), d["exponents"], rtol=1e-10)
+
+
+def test_partial_spectrum_needs_no_sum_check(capsys):
+    assert main(["spectrum", "lorenz96", "--exponents", "3", "--t-total", "5", "--t-transient", "5",
+                 "--t-align", "1", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert len(d["exponents"]) == 3 and d["sum_check"] is None
+
+
+def test_human_readable_table(capsys):
+    assert main(["spectrum", "henon", "--t-total", "1000"]) == 0
+    text = capsys.readouterr().out
+    assert "Kaplan-Yorke" in text and "per iteration" in text
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["spectrum", "nosuch"], "unknown system"),
+    (["spectrum", "lorenz63", "--set", "nosuch=1"], "unknown parameter"),
+    (["spectrum", "lorenz63", "--set", "rho"], "NAME=VALUE"),
+    (["spectrum", "lorenz63", "--dt", "0"], "dt"),
+    (["spectrum", "lorenz63", "--dt", "-1"], "dt"),
+    (["spectrum", "lorenz63", "--t-total", "-5"], "t-total"),
+    (["spectrum", "lorenz63", "--exponents", "4"], "tangent dimension"),
+    (["spectrum", "lorenz63", "--dt", "nan"], "finite"),
+    (["spectrum", "lorenz63", "--out", "/nonexistent/dir/x.h5"], "does not exist"),
+    (["spectrum", "lorenz63", "--dt", "0.2"], "non-finite"),
+    (["spectrum"], "required"),
+])
+def test_user_errors_exit_2_with_one_line(args, fragment):
+    proc = _run(*args)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert fragment in lines[0] and "Traceback" not in proc.stderr
+    assert proc.stdout == ""
+
+
+def test_systems_listing():
+    proc = _run("systems", "--json")
+    assert proc.returncode == 0
+    assert {"lorenz63", "rossler", "henon", "lorenz96", "ks"} <= set(json.loads(proc.stdout))
