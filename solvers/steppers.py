@@ -249,9 +249,11 @@ class _CompiledStepper(Stepper):
 
     def __init__(self, kernels: Kernels, dt: float = 1.0):
         super().__init__(kernels, dt)
-        k = kernels
+        self._kernel = self._build(kernels)
+
+    def _build(self, k: Kernels):
         fp = source_fingerprint(k.rhs, k.tangent, k.divergence, _finish_interval)
-        self._kernel = type(self)._factory(k.rhs, k.tangent, k.divergence, fp)
+        return type(self)._factory(k.rhs, k.tangent, k.divergence, fp)
 
     def _run(self, y, V, n_intervals, m, qr, log_r, div):
         return self._kernel(
@@ -283,7 +285,8 @@ class MapIteration(_CompiledStepper):
 
 def make_stepper(scheme: str, kernels: Kernels, dt: float) -> Stepper:
     """Build the stepper registered under ``scheme``."""
-    import solvers.etdrk4  # noqa: F401  (registers the exponential schemes)
+    import solvers.etdrk4  # noqa: F401  (registers the exponential scheme)
+    import solvers.imex  # noqa: F401  (registers the implicit-explicit scheme)
 
     try:
         cls = SCHEMES[scheme]

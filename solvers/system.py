@@ -16,6 +16,14 @@ A semilinear flow ``dy/dt = L y + N(y)`` whose linear part is diagonal in
 Fourier space (periodic finite differences) can also supply, for the
 exponential integrators, ``nonlinear(y, p, out)``,
 ``nonlinear_tangent(y, p, V, out)`` and the Fourier symbol of ``L``.
+
+A flow split as ``dy/dt = F_E(y) + F_I(y)`` into a non-stiff part and a
+stiff part that is cheap to solve for (implicit-explicit schemes) supplies
+``explicit(y, p, out)``, ``explicit_tangent(y, p, V, out)``,
+``implicit(y, p, out)``, ``implicit_tangent(y, p, V, out)``,
+``implicit_solve(r, p, hg, out)`` (the ``Y`` with ``Y - hg F_I(Y) = r``) and
+``implicit_solve_tangent(Y, p, hg, R, out)`` (the ``dY`` with
+``dY - hg J_I(Y) dY = R``, at that solution ``Y``).
 """
 
 from __future__ import annotations
@@ -63,6 +71,13 @@ class Kernels:
     nonlinear_tangent: Callable | None = None
     linear_symbol: np.ndarray | None = None
     mean_free_fields: tuple = field(default=())
+    explicit: Callable | None = None
+    explicit_tangent: Callable | None = None
+    implicit: Callable | None = None
+    implicit_tangent: Callable | None = None
+    implicit_solve: Callable | None = None
+    implicit_solve_tangent: Callable | None = None
+    n_fields_override: int | None = None
 
     def __post_init__(self):
         if self.kind not in ("flow", "map"):
@@ -71,7 +86,14 @@ class Kernels:
 
     @property
     def n_fields(self) -> int:
+        if self.n_fields_override is not None:
+            return self.n_fields_override
         return 1 if self.linear_symbol is None else self.linear_symbol.shape[0]
+
+    @property
+    def is_split(self) -> bool:
+        """Has the implicit-explicit split."""
+        return self.implicit_solve is not None
 
     @property
     def tangent_dim(self) -> int:

@@ -24,6 +24,24 @@ from .errors import InputError
 from .systems import System, get_system
 
 
+def resolve_target(target, params=None):
+    """A system name, scene name, scene path, System or Scene -> (System, scene numerics, scene name)."""
+    from .scenes import Scene, is_scene, load_scene
+
+    if isinstance(target, str):
+        if is_scene(target):
+            target = load_scene(target, params)
+        else:
+            return get_system(target, params), {}, None
+    elif params:
+        raise InputError("params can only be given with a system or scene name")
+    if isinstance(target, Scene):
+        return target.system, dict(target.numerics), target.name
+    if isinstance(target, System):
+        return target, {}, None
+    raise InputError(f"expected a system or scene name, got {target!r}")
+
+
 @dataclass
 class SpectrumResult:
     """A Lyapunov spectrum with everything needed to reproduce and judge it.
@@ -116,10 +134,19 @@ def _positive_time(name, value):
 
 
 def resolve_numerics(system: System, *, scheme=None, dt=None, exponents=None, t_transient=None,
-                     t_align=None, t_total=None, qr_every=None) -> dict:
-    """Fill in a system's default numerics and check the user's choices."""
+                     t_align=None, t_total=None, qr_every=None, scene: dict | None = None) -> dict:
+    """Fill in the numerics: user choice, else the scene's, else the system's default."""
     spec = system.spec
     num = spec.numerics
+    scene = scene or {}
+    scheme = scene.get("scheme") if scheme is None else scheme
+    dt = scene.get("dt") if dt is None else dt
+    exponents = scene.get("exponents") if exponents is None else exponents
+    t_transient = scene.get("t_transient") if t_transient is None else t_transient
+    t_align = scene.get("t_align") if t_align is None else t_align
+    t_total = scene.get("t_total") if t_total is None else t_total
+    qr_every = scene.get("qr_every") if qr_every is None else qr_every
+    qr_time = scene.get("qr_time", num.qr_time)
     scheme = num.scheme if scheme is None else scheme
     if scheme not in spec.schemes:
         raise InputError(f"scheme '{scheme}' is not available for {spec.name}; use one of: {', '.join(spec.schemes)}")
@@ -137,7 +164,7 @@ def resolve_numerics(system: System, *, scheme=None, dt=None, exponents=None, t_
             f"exponents must be an integer from 1 to the tangent dimension {tdim} of {spec.name}, got {exponents}"
         )
     if qr_every is None:
-        qr_every = max(1, int(round(num.qr_time / dt)))
+        qr_every = max(1, int(round(qr_time / dt)))
     if int(qr_every) != qr_every or qr_every < 1:
         raise InputError(f"qr-every must be a positive integer number of steps, got {qr_every}")
     tau = qr_every * dt
@@ -166,7 +193,7 @@ def lyapunov_spectrum(
     t_align: float | None = None,
     t_total: float | None = None,
     qr_every: int | None = None,
-    seed: int = 0,
+    seed: int | None = None,
     tol: float | None = None,
     scheme: str | None = None,
     progress: Callable[[str, float, float], None] | None = None,
@@ -175,16 +202,18 @@ def lyapunov_spectrum(
 
     Parameters
     ----------
-    system : str or System
-        A name from ``stchaos.systems.SYSTEMS`` or a built system.
+    system : str, System or Scene
+        A system name (``stchaos.systems.SYSTEMS``), a scene name or TOML path
+        (``stchaos.scenes``), or a built system or scene.
     params : dict, optional
-        Parameter overrides (``{"rho": 30}``); only with a name.
+        Overrides (``{"rho": 30}``); for a scene, parameters or numerics entries.
     exponents : int, optional
         How many leading exponents (default: the system's default).
     dt, t_transient, t_align, t_total, qr_every, scheme :
         Numerics; ``None`` takes the system's defaults (``qr_every`` in steps).
-    seed : int
-        Seeds the initial state and the initial tangent vectors.
+    seed : int, optional
+        Seeds the initial state and the initial tangent vectors (default:
+        the scene's seed, else 0).
     tol : float, optional
         Stop once every standard error is at most ``tol`` (``t_total`` is
         then the maximum averaging time).
@@ -204,10 +233,9 @@ def lyapunov_spectrum(
         was computed before (or None), and the message names a fix.
     """
     start = time.perf_counter()
-    if isinstance(system, str):
-        system = get_system(system, params)
-    elif params:
-        raise InputError("params can only be given with a system name")
+    system, scene_numerics, scene_name = resolve_target(system, params)
+    if seed is None:
+        seed = scene_numerics.get("seed", 0)
     if tol is not None and not (float(tol) > 0):
         raise InputError(f"tol must be positive, got {tol}")
     try:
@@ -215,8 +243,8 @@ def lyapunov_spectrum(
     except (TypeError, ValueError):
         raise InputError(f"seed must be an integer, got {seed!r}") from None
     num = resolve_numerics(system, scheme=scheme, dt=dt, exponents=exponents, t_transient=t_transient,
-                           t_align=t_align, t_total=t_total, qr_every=qr_every)
-    num.update(seed=seed, tol=tol)
+                           t_align=t_align, t_total=t_total, qr_every=qr_every, scene=scene_numerics)
+    num.update(seed=seed, tol=tol, scene=scene_name)
     rng = np.random.default_rng(seed)
     y0 = system.initial_state(rng)
     stepper = make_stepper(num["scheme"], system.kernels, num["dt"])

@@ -11,6 +11,15 @@ Layout of a spectrum file (``stchaos spectrum --out``)::
     /local_exponents        (n_intervals, k)  attrs: interval_time, units
     /final_state            (dim,)
 
+Layout of a simulation file (``stchaos simulate --out``)::
+
+    /                       attrs: kind="simulation", system, scene, status,
+                                   save_every, stchaos_version, created
+    /parameters, /numerics  attrs: every setting
+    /t                      (n_saved,)     times of the frames
+    /x                      (n,)           cell centres
+    /eps, /rho              (n_saved, n)   the fields (elastomer; other systems: /u, ...)
+
 Files are written to a temporary name and moved into place, so a crash never
 leaves a half-written file under the final name.
 """
@@ -64,12 +73,7 @@ def write_spectrum(path, result) -> Path:
         f.attrs["stchaos_version"] = __version__
         f.attrs["created"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
         f.attrs["summary_json"] = json.dumps(result.to_dict())
-        g = f.create_group("parameters")
-        for name, value in result.parameters.items():
-            g.attrs[name] = _attr(value)
-        g = f.create_group("numerics")
-        for name, value in result.numerics.items():
-            g.attrs[name] = _attr(value)
+        _write_settings(f, result.parameters, result.numerics)
         f.create_dataset("exponents", data=lyap.exponents).attrs["units"] = units
         f.create_dataset("stderr", data=lyap.stderr).attrs["method"] = lyap.error_method
         d = f.create_dataset("local_exponents", data=lyap.local_exponents, compression="gzip")
@@ -86,3 +90,58 @@ def read_summary(path) -> dict:
 
     with h5py.File(path, "r") as f:
         return json.loads(f.attrs["summary_json"])
+
+
+def _write_settings(f, parameters: dict, numerics: dict):
+    g = f.create_group("parameters")
+    for name, value in parameters.items():
+        g.attrs[name] = _attr(value)
+    g = f.create_group("numerics")
+    for name, value in numerics.items():
+        g.attrs[name] = _attr(value)
+
+
+def write_simulation(path, sim) -> Path:
+    """Write a :class:`stchaos.simulate.Simulation` to ``path`` (atomically)."""
+    import h5py
+
+    from . import __version__
+
+    path = Path(path)
+    tmp = path.with_name(path.name + ".partial")
+    with h5py.File(tmp, "w") as f:
+        f.attrs["kind"] = "simulation"
+        f.attrs["system"] = sim.system
+        f.attrs["scene"] = _attr(sim.scene)
+        f.attrs["status"] = sim.status
+        f.attrs["save_every"] = sim.numerics["save_every"]
+        f.attrs["wall_s"] = sim.wall_s
+        f.attrs["stchaos_version"] = __version__
+        f.attrs["created"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        _write_settings(f, sim.parameters, sim.numerics)
+        f.create_dataset("t", data=np.asarray(sim.times)).attrs["units"] = "time"
+        f.create_dataset("x", data=sim.x).attrs["units"] = "length"
+        for name, data in sim.fields().items():
+            f.create_dataset(name, data=data, compression="gzip", chunks=True)
+    os.replace(tmp, path)
+    return path
+
+
+def read_simulation(path) -> dict:
+    """Read a simulation file: ``{"t", "x", fields..., "attrs", "parameters"}``."""
+    import h5py
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"file {path} does not exist")
+    try:
+        f = h5py.File(path, "r")
+    except OSError:
+        raise InputError(f"{path} is not a readable HDF5 file") from None
+    with f:
+        if f.attrs.get("kind") != "simulation":
+            raise InputError(f"{path} is not a simulation file written by 'stchaos simulate'")
+        out = {name: f[name][()] for name in f if isinstance(f[name], h5py.Dataset)}
+        out["attrs"] = dict(f.attrs)
+        out["parameters"] = dict(f["parameters"].attrs)
+    return out

@@ -7,19 +7,22 @@ import pytest
 from solvers.jit import jit
 from stchaos.systems import SYSTEMS, get_system
 
+# case id -> (system, parameter overrides)
 CASES = {
-    "lorenz63": {},
-    "rossler": {},
-    "henon": {},
-    "lorenz96": {"n": 12},
-    "ks": {"n": 32},
-    "ks4": {"n": 32, "order": 4},
+    "lorenz63": ("lorenz63", {}),
+    "rossler": ("rossler", {}),
+    "henon": ("henon", {}),
+    "lorenz96": ("lorenz96", {"n": 12}),
+    "ks": ("ks", {"n": 32}),
+    "ks4": ("ks", {"n": 32, "order": 4}),
+    "elastomer": ("elastomer", {"n": 16}),
+    "elastomer4": ("elastomer", {"n": 16, "order": 4}),
 }
 
 
 def _system(case):
-    name = "ks" if case.startswith("ks") else case
-    return get_system(name, CASES[case])
+    name, over = CASES[case]
+    return get_system(name, over)
 
 
 def _state(system, rng):
@@ -76,4 +79,4 @@ def test_ks_semilinear_split_adds_up(rng):
 
 
 def test_every_builtin_system_is_covered():
-    assert {("ks" if c.startswith("ks") else c) for c in CASES} == set(SYSTEMS)
+    assert {name for name, _ in CASES.values()} == set(SYSTEMS)

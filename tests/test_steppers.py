@@ -16,6 +16,9 @@ CASES = [
     ("ks", {"n": 32}, "etdrk4", 0.25),
     ("ks", {"n": 32, "order": 4}, "etdrk4", 0.25),
     ("ks", {"n": 16}, "rk4", 1e-3),
+    ("elastomer", {"n": 16}, "imex", 1e-2),
+    ("elastomer", {"n": 16, "order": 4}, "imex", 1e-2),
+    ("elastomer", {"n": 16}, "rk4", 1e-3),
 ]
 
 

@@ -9,7 +9,7 @@ from .common import Progress, finite_float, fmt, parse_set
 def register(sub):
     p = sub.add_parser("spectrum", help="Lyapunov spectrum by tangent propagation and QR",
                        description="Lyapunov spectrum of a built-in system by exact tangent propagation and QR.")
-    p.add_argument("system", help="system name (see 'stchaos systems')")
+    p.add_argument("system", help="system name, scene name or scene .toml path (see 'stchaos systems', 'stchaos scenes')")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--exponents", type=int, metavar="K", help="number of leading exponents (default: system's)")
     p.add_argument("--dt", type=finite_float, help="time step")
@@ -18,7 +18,7 @@ def register(sub):
     p.add_argument("--t-align", type=finite_float, metavar="T", help="tangent transient, exponents discarded")
     p.add_argument("--t-total", type=finite_float, metavar="T", help="averaging time (the maximum with --tol)")
     p.add_argument("--qr-every", type=int, metavar="M", help="steps between QR re-orthonormalisations")
-    p.add_argument("--seed", type=int, default=0, help="seed of the initial state and tangent vectors (default 0)")
+    p.add_argument("--seed", type=int, help="seed of the initial state and tangent vectors (default: the scene's, else 0)")
     p.add_argument("--tol", type=finite_float, metavar="X", help="stop when every standard error is <= X")
     p.add_argument("--out", metavar="FILE.h5", help="write the result and the local exponents to HDF5")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")

@@ -18,6 +18,6 @@ def run(args) -> int:
                           for name, s in SYSTEMS.items()}))
         return 0
     for name, spec in SYSTEMS.items():
-        params = ", ".join(f"{p.name}={p.default:g}" for p in spec.params)
+        params = ", ".join(f"{p.name}={p.default}" for p in spec.params)
         print(f"{name:10s} {spec.description}\n{'':10s} parameters: {params}; schemes: {', '.join(spec.schemes)}")
     return 0

@@ -32,6 +32,12 @@ class Param:
 
     def parse(self, value) -> Any:
         """Convert a user value (number or string) and check its range."""
+        if self.kind is bool:
+            return _parse_bool(self.name, value)
+        if self.kind is str:
+            if self.choices is not None and str(value) not in self.choices:
+                raise InputError(f"parameter {self.name} must be one of {', '.join(self.choices)}, got {value!r}")
+            return str(value)
         try:
             if self.kind is int:
                 as_float = float(value)
@@ -55,6 +61,21 @@ class Param:
                 f"parameter {self.name} must be one of {', '.join(map(str, self.choices))}, got {value!r}"
             )
         return parsed
+
+
+_TRUE = {"true", "yes", "on", "1"}
+_FALSE = {"false", "no", "off", "0"}
+
+
+def _parse_bool(name, value) -> bool:
+    if isinstance(value, bool):
+        return value
+    text = str(value).strip().lower()
+    if text in _TRUE:
+        return True
+    if text in _FALSE:
+        return False
+    raise InputError(f"parameter {name} must be true or false, got {value!r}")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,52 @@
+"""``stchaos simulate SCENE --out FILE.h5``: fields saved as the run goes."""
+
+import json
+
+from .common import Progress, finite_float, parse_set
+
+
+def register(sub):
+    p = sub.add_parser("simulate", help="simulate a scene, fields into HDF5",
+                       description="Simulate a scene (or system); the fields eps and rho are saved every "
+                                   "--save-every into FILE.h5, rewritten atomically as the run goes.")
+    p.add_argument("scene", help="scene name or .toml path (see 'stchaos scenes')")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
+    p.add_argument("--t-total", type=finite_float, metavar="T", help="simulated time")
+    p.add_argument("--save-every", type=finite_float, metavar="DT", help="time between saved frames")
+    p.add_argument("--dt", type=finite_float, help="time step")
+    p.add_argument("--scheme", help="time stepper (default: the scene's)")
+    p.add_argument("--seed", type=int, help="seed of the initial noise")
+    p.add_argument("--checkpoint-every", type=finite_float, default=10.0, metavar="SECONDS",
+                   help="rewrite the file at most this often (default 10 s of wall time)")
+    p.add_argument("--out", required=True, metavar="FILE.h5", help="output file")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..simulate import simulate
+
+    progress = Progress.for_args(args)
+    try:
+        sim = simulate(args.scene, parse_set(args.set), t_total=args.t_total, save_every=args.save_every,
+                       dt=args.dt, scheme=args.scheme, seed=args.seed, out=args.out,
+                       checkpoint_every=args.checkpoint_every, progress=progress)
+    finally:
+        progress.close()
+    fields = sim.fields()
+    summary = {
+        "out": args.out, "system": sim.system, "scene": sim.scene, "status": sim.status,
+        "n_frames": len(sim.times), "t_final": sim.times[-1], "wall_s": sim.wall_s,
+        "numerics": sim.numerics,
+        "fields": {name: {"min": float(a.min()), "max": float(a.max()), "mean_last": float(a[-1].mean())}
+                   for name, a in fields.items()},
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{sim.scene or sim.system}: t = 0..{sim.times[-1]:g}, {len(sim.times)} frames in {args.out} "
+              f"({sim.wall_s:.1f} s)")
+        for name, st in summary["fields"].items():
+            print(f"  {name}: min {st['min']:.4g}, max {st['max']:.4g}, mean at end {st['mean_last']:.4g}")
+    return 0
