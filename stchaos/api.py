@@ -26,13 +26,19 @@ from .systems import System, get_system
 
 def resolve_target(target, params=None):
     """A system name, scene name, scene path, System or Scene -> (System, scene numerics, scene name)."""
-    from .scenes import Scene, is_scene, load_scene
+    from .scenes import Scene, is_scene, load_scene, scene_names
+    from .systems import SYSTEMS
 
     if isinstance(target, str):
         if is_scene(target):
             target = load_scene(target, params)
-        else:
+        elif target in SYSTEMS:
             return get_system(target, params), {}, None
+        else:
+            raise InputError(
+                f"'{target}' is neither a scene ({', '.join(scene_names())}, or a .toml path) "
+                f"nor a system ({', '.join(SYSTEMS)})"
+            )
     elif params:
         raise InputError("params can only be given with a system or scene name")
     if isinstance(target, Scene):

@@ -49,7 +49,7 @@ def test_human_readable_table(capsys):
 
 
 @pytest.mark.parametrize("args,fragment", [
-    (["spectrum", "nosuch"], "unknown system"),
+    (["spectrum", "nosuch"], "neither a scene"),
     (["spectrum", "lorenz63", "--set", "nosuch=1"], "unknown parameter"),
     (["spectrum", "lorenz63", "--set", "rho"], "NAME=VALUE"),
     (["spectrum", "lorenz63", "--dt", "0"], "dt"),

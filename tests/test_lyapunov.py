@@ -172,7 +172,7 @@ def test_bad_numerics_raise_value_error(kwargs, match):
 
 
 def test_bad_system_and_parameter():
-    with pytest.raises(ValueError, match="unknown system"):
+    with pytest.raises(ValueError, match="neither a scene"):
         api.lyapunov_spectrum("lorenz64")
     with pytest.raises(ValueError, match="unknown parameter"):
         api.lyapunov_spectrum("lorenz63", {"gamma": 1})

@@ -1,0 +1,125 @@
+"""Scenes, `stchaos simulate` and `stchaos plot`: files written as the run goes, clear failures."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from stchaos.cli import main
+from stchaos.scenes import load_scene, scene_names
+
+NAMED = {"kymchaos", "pulse", "wavetrain", "segregated", "simplified"}
+
+
+def _run(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "stchaos", *args], capture_output=True, text=True, **kw)
+
+
+def test_named_scenes_load_with_their_effects():
+    assert NAMED <= set(scene_names())
+    for name in NAMED:
+        scene = load_scene(name)
+        assert scene.system.name == "elastomer" and scene.description
+    assert load_scene("simplified").system.values["mesh_feedback"] is False
+    k = load_scene("kymchaos")
+    assert (k.system.values["B"], k.system.values["zeta1"], k.system.values["alpha"], k.system.values["length"]) == (2.0, 4.25, 3.0, 30.0)
+
+
+def test_overrides_and_user_scene_file(tmp_path):
+    scene = load_scene("kymchaos", {"n": "64", "dt": "0.001", "viscosity": "false"})
+    assert scene.system.values["n"] == 64 and scene.numerics["dt"] == 0.001
+    assert scene.system.values["viscosity"] is False
+    path = tmp_path / "mine.toml"
+    path.write_text('description = "mine"\nsystem = "elastomer"\n[parameters]\nn = 32\nlength = 8.0\n'
+                    '[numerics]\ndt = 0.002\nt_total = 1.0\nsave_every = 0.5\n')
+    mine = load_scene(str(path))
+    assert mine.name == "mine" and mine.system.values["n"] == 32
+    with pytest.raises(ValueError, match="unknown entry 'nosuch'"):
+        load_scene("pulse", {"nosuch": 1})
+    with pytest.raises(ValueError, match="does not exist"):
+        load_scene(str(tmp_path / "missing.toml"))
+
+
+def test_scenes_listing(capsys):
+    assert main(["scenes"]) == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in NAMED)
+
+
+def test_simulate_writes_fields_and_plot_draws_them(tmp_path, capsys):
+    out = tmp_path / "run.h5"
+    assert main(["simulate", "segregated", "--set", "n=32", "--t-total", "2", "--save-every", "0.5",
+                 "--out", str(out), "--json", "--quiet"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["status"] == "complete" and summary["n_frames"] == 5
+    with h5py.File(out, "r") as f:
+        assert f.attrs["kind"] == "simulation" and f.attrs["scene"] == "segregated"
+        assert f["eps"].shape == (5, 32) and f["rho"].shape == (5, 32)
+        np.testing.assert_allclose(f["t"][()], [0, 0.5, 1.0, 1.5, 2.0])
+        assert f["parameters"].attrs["zeta1"] == 3.0 and f.attrs["save_every"] == 0.5
+        assert np.all(np.isfinite(f["rho"][()]))
+    for kind in ("kymograph", "snapshot"):
+        png = tmp_path / f"{kind}.png"
+        assert main(["plot", str(out), "--kind", kind, "-o", str(png)]) == 0
+        assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_forced_explicit_step_stops_with_time_field_and_step(tmp_path):
+    """MODEL.md: RK4 at dt = 1e-3 blows up in kymchaos (L = 30, n = 256) at t of about 8."""
+    out = tmp_path / "blow.h5"
+    proc = _run("simulate", "kymchaos", "--scheme", "rk4", "--dt", "1e-3", "--t-total", "30",
+                "--out", str(out), "--quiet", timeout=600)
+    assert proc.returncode == 2, proc.stderr
+    line = proc.stderr.strip()
+    assert len(line.splitlines()) == 1 and "Traceback" not in line
+    assert "rho" in line and "t=" in line and "--dt" in line
+    t_fail = float(line.split("t=")[1].split()[0])
+    assert 2 < t_fail < 30
+    with h5py.File(out, "r") as f:
+        assert f.attrs["status"].startswith("failed")
+        assert f["t"][-1] <= t_fail and np.all(np.isfinite(f["rho"][()]))
+
+
+def test_killed_run_leaves_a_readable_file(tmp_path):
+    out = tmp_path / "killed.h5"
+    proc = subprocess.Popen([sys.executable, "-m", "stchaos", "simulate", "kymchaos", "--set", "n=64",
+                             "--t-total", "5000", "--save-every", "0.5", "--checkpoint-every", "0",
+                             "--out", str(out), "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        time.sleep(0.5)
+        if out.exists():
+            try:
+                with h5py.File(out, "r") as f:
+                    if f["t"].shape[0] >= 5:
+                        break
+            except OSError:
+                pass  # being replaced right now: try again
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    with h5py.File(out, "r") as f:
+        n = f["t"].shape[0]
+        assert n >= 5 and f["rho"].shape == (n, 64) and np.all(np.isfinite(f["eps"][()]))
+        assert f.attrs["status"] == "running"
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["simulate", "nosuch", "--out", "x.h5"], "neither a scene"),
+    (["simulate", "missing.toml", "--out", "x.h5"], "does not exist"),
+    (["simulate", "pulse", "--set", "nosuch=1", "--out", "x.h5"], "unknown entry"),
+    (["simulate", "pulse", "--set", "n=abc", "--out", "x.h5"], "integer"),
+    (["simulate", "pulse", "--save-every", "-1", "--out", "x.h5"], "save-every"),
+    (["simulate", "pulse", "--out", "/nonexistent/x.h5"], "does not exist"),
+    (["plot", "/nonexistent.h5", "-o", "x.png"], "does not exist"),
+])
+def test_user_errors_exit_2_with_one_line(args, fragment, tmp_path):
+    proc = _run(*args, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], proc.stderr
