@@ -129,6 +129,16 @@ class SpectrumResult:
         }
 
 
+def check_initial_state(system: System, y) -> np.ndarray:
+    """A user-given initial state, checked against the system's dimension and finiteness."""
+    y = np.ascontiguousarray(y, dtype=np.float64).ravel()
+    if y.size != system.dim:
+        raise InputError(f"initial state has {y.size} values, {system.name} with these parameters has {system.dim}")
+    if not np.all(np.isfinite(y)):
+        raise InputError("initial state holds NaN or inf values")
+    return y
+
+
 def _positive_time(name, value):
     if value is None:
         return None
@@ -203,6 +213,7 @@ def lyapunov_spectrum(
     tol: float | None = None,
     scheme: str | None = None,
     progress: Callable[[str, float, float], None] | None = None,
+    initial_state: np.ndarray | None = None,
 ) -> SpectrumResult:
     """Lyapunov spectrum of a built-in system by tangent propagation and QR.
 
@@ -225,6 +236,9 @@ def lyapunov_spectrum(
         then the maximum averaging time).
     progress : callable, optional
         ``progress(phase, done, total)``.
+    initial_state : ndarray, optional
+        Start here instead of the system's seeded initial state (for example
+        the last frame of a long simulation: see :func:`stchaos.io.last_state`).
 
     Returns
     -------
@@ -253,6 +267,8 @@ def lyapunov_spectrum(
     num.update(seed=seed, tol=tol, scene=scene_name)
     rng = np.random.default_rng(seed)
     y0 = system.initial_state(rng)
+    if initial_state is not None:
+        y0 = check_initial_state(system, initial_state)
     stepper = make_stepper(num["scheme"], system.kernels, num["dt"])
 
     def wrap(res: LyapunovResult, status="complete") -> SpectrumResult:

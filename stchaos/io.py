@@ -145,3 +145,12 @@ def read_simulation(path) -> dict:
         out["attrs"] = dict(f.attrs)
         out["parameters"] = dict(f["parameters"].attrs)
     return out
+
+
+def last_state(path) -> np.ndarray:
+    """The last frame of a simulation file as a state vector (fields one after another)."""
+    data = read_simulation(path)
+    names = [k for k in ("eps", "rho") if k in data] or [k for k in ("u",) if k in data]
+    if not names:
+        raise InputError(f"{path} holds no fields to start from")
+    return np.concatenate([data[name][-1] for name in names])

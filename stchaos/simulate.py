@@ -81,7 +81,7 @@ def stable_step_estimate(system, y, scheme: str) -> float:
 
 
 def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, scheme=None, seed=None,
-             out=None, checkpoint_every: float = 10.0, progress=None) -> Simulation:
+             out=None, checkpoint_every: float = 10.0, progress=None, initial_state=None) -> Simulation:
     """Run a scene (or system) and save its fields every ``save_every``.
 
     Parameters
@@ -96,6 +96,8 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
         HDF5 file, written atomically every ``checkpoint_every`` seconds and at the end.
     progress : callable, optional
         ``progress("simulate", t, t_total)``.
+    initial_state : ndarray, optional
+        Start here instead of the seeded noise (times then count from 0).
 
     Returns
     -------
@@ -110,7 +112,7 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
         before, also written to ``out``).
     """
     from . import io
-    from .api import resolve_numerics, resolve_target
+    from .api import check_initial_state, resolve_numerics, resolve_target
 
     start = time.perf_counter()
     system, scene_num, scene_name = resolve_target(target, params)
@@ -129,7 +131,7 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
         io.check_writable(out)
     stepper = make_stepper(num["scheme"], system.kernels, num["dt"])
     rng = np.random.default_rng(seed)
-    y = system.initial_state(rng)
+    y = system.initial_state(rng) if initial_state is None else check_initial_state(system, initial_state)
     sim = Simulation(system=system.name, scene=scene_name, parameters=dict(system.values), numerics=numerics,
                      x=_grid(system), field_names=_field_names(system))
     nf = system.kernels.n_fields

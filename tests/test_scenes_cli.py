@@ -123,3 +123,20 @@ def test_user_errors_exit_2_with_one_line(args, fragment, tmp_path):
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and fragment in lines[0], proc.stderr
+
+
+def test_continue_from_the_last_frame_of_a_simulation(tmp_path, capsys):
+    first = tmp_path / "a.h5"
+    assert main(["simulate", "segregated", "--set", "n=32", "--t-total", "4", "--save-every", "1",
+                 "--out", str(first), "--quiet"]) == 0
+    second = tmp_path / "b.h5"
+    assert main(["simulate", "segregated", "--set", "n=32", "--t-total", "2", "--save-every", "1",
+                 "--initial", str(first), "--out", str(second), "--quiet"]) == 0
+    with h5py.File(first) as f, h5py.File(second) as g:
+        np.testing.assert_array_equal(g["rho"][0], f["rho"][-1])
+    capsys.readouterr()
+    assert main(["spectrum", "segregated", "--set", "n=32", "--initial", str(first), "--exponents", "2",
+                 "--t-transient", "0", "--t-align", "1", "--t-total", "2", "--json", "--quiet"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["exponents"]) == 2
+    proc = _run("spectrum", "segregated", "--set", "n=16", "--initial", str(first), timeout=300)
+    assert proc.returncode == 2 and "64 values" in proc.stderr

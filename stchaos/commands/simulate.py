@@ -19,19 +19,22 @@ def register(sub):
     p.add_argument("--checkpoint-every", type=finite_float, default=10.0, metavar="SECONDS",
                    help="rewrite the file at most this often (default 10 s of wall time)")
     p.add_argument("--out", required=True, metavar="FILE.h5", help="output file")
+    p.add_argument("--initial", metavar="FILE.h5", help="start from the last frame of a simulation file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from .. import io
     from ..simulate import simulate
 
     progress = Progress.for_args(args)
     try:
         sim = simulate(args.scene, parse_set(args.set), t_total=args.t_total, save_every=args.save_every,
                        dt=args.dt, scheme=args.scheme, seed=args.seed, out=args.out,
-                       checkpoint_every=args.checkpoint_every, progress=progress)
+                       checkpoint_every=args.checkpoint_every, progress=progress,
+                       initial_state=io.last_state(args.initial) if args.initial else None)
     finally:
         progress.close()
     fields = sim.fields()

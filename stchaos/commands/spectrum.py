@@ -21,6 +21,7 @@ def register(sub):
     p.add_argument("--seed", type=int, help="seed of the initial state and tangent vectors (default: the scene's, else 0)")
     p.add_argument("--tol", type=finite_float, metavar="X", help="stop when every standard error is <= X")
     p.add_argument("--out", metavar="FILE.h5", help="write the result and the local exponents to HDF5")
+    p.add_argument("--initial", metavar="FILE.h5", help="start from the last frame of a simulation file")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -53,6 +54,7 @@ def run(args) -> int:
             t_transient=args.t_transient, t_align=args.t_align, t_total=args.t_total,
             qr_every=args.qr_every, seed=args.seed, tol=args.tol, scheme=args.scheme,
             progress=progress,
+            initial_state=io.last_state(args.initial) if args.initial else None,
         )
     except IntegrationError as err:
         progress.close()

@@ -158,6 +158,17 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
                 ds_dr[i] = z1 * ch
 
     @kernel
+    def stress_terms(y, p):
+        """Split the state; sigma0 as an (n, 1) column and its partial derivatives."""
+        n = y.size // 2
+        eps, rho = y[:n], y[n:]
+        s0 = np.empty((n, 1))
+        de = np.empty(n)
+        dr = np.empty(n)
+        stress0(eps, rho, p, s0[:, 0], de, dr)
+        return n, eps, rho, s0, de, dr
+
+    @kernel
     def total_stress(S, p):
         """sigma from sigma0, in place, for each column of S (n, k): (1 - G) sigma = sigma0."""
         if viscosity:
@@ -195,13 +206,8 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
 
     @kernel
     def explicit(y, p, out):
-        n = y.size // 2
-        eps, rho = y[:n], y[n:]
+        n, eps, rho, s0, de, dr = stress_terms(y, p)
         mlo, grad, interp, g, c_gh, gh = layout(p)
-        s0 = np.empty((n, 1))
-        de = np.empty(n)
-        dr = np.empty(n)
-        stress0(eps, rho, p, s0[:, 0], de, dr)
         total_stress(s0, p)
         v = np.empty((n, 1))
         to_faces(s0, mlo, grad, v)
@@ -220,14 +226,9 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
 
     @kernel
     def explicit_tangent(y, p, V, out):
-        n = y.size // 2
+        n, eps, rho, s0, de, dr = stress_terms(y, p)
         k = V.shape[1]
-        eps, rho = y[:n], y[n:]
         mlo, grad, interp, g, c_gh, gh = layout(p)
-        s0 = np.empty((n, 1))
-        de = np.empty(n)
-        dr = np.empty(n)
-        stress0(eps, rho, p, s0[:, 0], de, dr)
         dS = np.empty((n, k))
         for i in range(n):
             for j in range(k):
@@ -353,13 +354,8 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
     @kernel
     def divergence(y, p):
         """tr J, exactly (see _grid_data for the circulant pieces)."""
-        n = y.size // 2
-        eps, rho = y[:n], y[n:]
+        n, eps, rho, s0, de, dr = stress_terms(y, p)
         mlo, grad, interp, g, c_gh, gh = layout(p)
-        s0 = np.empty((n, 1))
-        de = np.empty(n)
-        dr = np.empty(n)
-        stress0(eps, rho, p, s0[:, 0], de, dr)
         total = 0.0
         for i in range(n):
             total += c_gh * de[i]
