@@ -57,10 +57,11 @@ def domains_in_frame(row: np.ndarray, threshold: float = 0.5) -> list[np.ndarray
     return runs
 
 
-def _circular_position(row, cells, length):
+def _circular_position(row, cells, length, level):
+    """Circular mean of the excess over ``level`` (weights vanish at the run's edges: no jumps)."""
     n = row.size
     phase = np.exp(2j * np.pi * (cells + 0.5) / n)
-    z = np.sum(row[cells] * phase)
+    z = np.sum((row[cells] - level) * phase)
     return (np.angle(z) % (2 * np.pi)) / (2 * np.pi) * length
 
 
@@ -86,7 +87,7 @@ def track_domains(field: np.ndarray, times: np.ndarray, length: float, threshold
         runs = domains_in_frame(row, threshold)
         counts[i] = len(runs)
         biggest = max(runs, key=lambda cells: row[cells].sum())
-        pos[i] = _circular_position(row, biggest, length)
+        pos[i] = _circular_position(row, biggest, length, threshold * row.max())
     unwrapped = np.unwrap(pos * 2 * np.pi / length) * length / (2 * np.pi)
     speed = float(np.polyfit(times, unwrapped, 1)[0])
     speeds = np.diff(unwrapped) / np.diff(times)
