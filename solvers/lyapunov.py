@@ -110,6 +110,23 @@ def random_orthonormal(dim: int, k: int, rng: np.random.Generator, project=None)
     return np.ascontiguousarray(Q)
 
 
+@dataclass
+class EngineState:
+    """Everything needed to continue a run exactly where it stopped.
+
+    ``phase`` is ``"transient"``, ``"align"`` or ``"average"``; ``done`` counts
+    the steps (transient) or QR intervals (align, average) completed in it.
+    ``log_r`` and ``div`` hold the averaging phase's records so far.
+    """
+
+    phase: str
+    done: int
+    state: np.ndarray
+    tangent: np.ndarray
+    log_r: np.ndarray
+    div: np.ndarray
+
+
 def lyapunov_spectrum(
     stepper: Stepper,
     y0: np.ndarray,
@@ -123,6 +140,8 @@ def lyapunov_spectrum(
     tol: float | None = None,
     n_batches: int = N_BATCHES,
     progress: Callable[[str, float, float], None] | None = None,
+    checkpoint: Callable[[EngineState], None] | None = None,
+    resume: EngineState | None = None,
 ) -> LyapunovResult:
     """The ``k`` leading Lyapunov exponents of the map or flow behind ``stepper``.
 
@@ -151,6 +170,13 @@ def lyapunov_spectrum(
         Batches for the batch-means error bars.
     progress : callable, optional
         ``progress(phase, done, total)`` in time units, after each chunk.
+    checkpoint : callable, optional
+        ``checkpoint(EngineState)`` after each chunk (about 1% of a phase);
+        the caller decides whether to store it.
+    resume : EngineState, optional
+        Continue from a checkpoint of a run with the same arguments; the
+        result equals that of the uninterrupted run (the chunks are the same
+        steps in the same order).
 
     Returns
     -------
@@ -188,47 +214,64 @@ def lyapunov_spectrum(
     if tol is not None and not (tol > 0):
         raise ValueError(f"tol must be positive, got {tol}")
     rng = np.random.default_rng() if rng is None else rng
-    y = np.array(y0, dtype=np.float64, copy=True)
-    if y.shape != (kern.dim,):
-        raise ValueError(f"initial state must have shape ({kern.dim},), got {y.shape}")
+    n_tr = int(round(t_transient / dt))
+    n_al = int(round(t_align / tau))
+    phases = ("transient", "align", "average")
+    if resume is None:
+        y = np.array(y0, dtype=np.float64, copy=True)
+        if y.shape != (kern.dim,):
+            raise ValueError(f"initial state must have shape ({kern.dim},), got {y.shape}")
+        st = EngineState("transient", 0, y, np.zeros((kern.dim, 0)), np.empty((n_avg, k)), np.empty(n_avg))
+    else:
+        if resume.phase not in phases or resume.log_r.shape != (n_avg, k):
+            raise ValueError("the checkpoint does not belong to a run with these settings")
+        st = resume
+    y = st.state
 
-    def chunks(total):
+    def chunks(total, done):
         size = max(1, total // 100)
-        done = 0
         while done < total:
             step = min(size, total - done)
             yield done, step
             done += step
 
+    def save(phase, done, V):
+        if checkpoint is not None:
+            checkpoint(EngineState(phase, done, y, V, st.log_r, st.div))
+
     # 1. state transient
-    n_tr = int(round(t_transient / dt))
-    empty = np.zeros((kern.dim, 0))
-    for done, step in chunks(n_tr):
-        completed, _, _ = stepper.run(y, empty, step, 1, qr=False)
-        if completed < step:
-            t_fail = (done + completed) * dt
-            raise _failure(f"the state became non-finite during the transient at t={t_fail:g}", t_fail, None)
-        if progress:
-            progress("transient", (done + step) * dt, n_tr * dt)
+    if st.phase == "transient":
+        empty = np.zeros((kern.dim, 0))
+        for done, step in chunks(n_tr, st.done):
+            completed, _, _ = stepper.run(y, empty, step, 1, qr=False)
+            if completed < step:
+                t_fail = (done + completed) * dt
+                raise _failure(f"the state became non-finite during the transient at t={t_fail:g}", t_fail, None)
+            save("transient", done + step, empty)
+            if progress:
+                progress("transient", (done + step) * dt, n_tr * dt)
+        st = EngineState("align", 0, y, random_orthonormal(kern.dim, k, rng, kern.project_tangent), st.log_r, st.div)
+        save("align", 0, st.tangent)
+    V = st.tangent
 
     # 2. tangent transient
-    V = random_orthonormal(kern.dim, k, rng, kern.project_tangent)
-    n_al = int(round(t_align / tau))
-    for done, step in chunks(n_al):
-        completed, _, _ = stepper.run(y, V, step, m, qr=True)
-        if completed < step:
-            t_fail = n_tr * dt + (done + completed) * tau
-            raise _failure(f"the integration became non-finite while aligning the tangent vectors at t={t_fail:g}", t_fail, None)
-        if progress:
-            progress("align", (done + step) * tau, n_al * tau)
+    if st.phase == "align":
+        for done, step in chunks(n_al, st.done):
+            completed, _, _ = stepper.run(y, V, step, m, qr=True)
+            if completed < step:
+                t_fail = n_tr * dt + (done + completed) * tau
+                raise _failure(f"the integration became non-finite while aligning the tangent vectors at t={t_fail:g}", t_fail, None)
+            save("align", done + step, V)
+            if progress:
+                progress("align", (done + step) * tau, n_al * tau)
+        st = EngineState("average", 0, y, V, st.log_r, st.div)
 
     # 3. averaging
     t0 = n_tr * dt + n_al * tau
-    log_r = np.empty((n_avg, k))
-    div = np.empty(n_avg)
-    filled = 0
+    log_r, div = st.log_r, st.div
+    filled = st.done
     stop_reason = "t_total"
-    for done, step in chunks(n_avg):
+    for done, step in chunks(n_avg, st.done):
         completed, lr, dv = stepper.run(y, V, step, m, qr=True)
         log_r[done : done + completed] = lr[:completed]
         div[done : done + completed] = dv[:completed]
@@ -237,6 +280,7 @@ def lyapunov_spectrum(
             t_fail = t0 + filled * tau
             partial = _result(log_r[:filled], div[:filled], tau, n_batches, "failed", y, V) if filled >= 2 else None
             raise _failure(f"the integration became non-finite at t={t_fail:g}", t_fail, partial)
+        save("average", filled, V)
         if progress:
             progress("spectrum", filled * tau, n_avg * tau)
         if tol is not None and filled >= 2 * n_batches and filled < n_avg:

@@ -15,6 +15,13 @@ _EXPORTS = {
     "get_system": ("stchaos.systems", "get_system"),
     "SYSTEMS": ("stchaos.systems", "SYSTEMS"),
     "write_spectrum": ("stchaos.io", "write_spectrum"),
+    "read_series": ("stchaos.series_io", "read_series"),
+    "read_field": ("stchaos.series_io", "read_field"),
+    "rosenstein": ("analysis.rosenstein", "rosenstein"),
+    "kantz": ("analysis.kantz", "kantz"),
+    "lyapunov_spectrum_from_data": ("analysis.local_linear_spectrum", "lyapunov_spectrum_from_data"),
+    "subsystem_spectra": ("analysis.subsystems", "subsystem_spectra"),
+    "embed": ("analysis.embedding", "embed"),
     "InputError": ("stchaos.errors", "InputError"),
     "IntegrationError": ("stchaos.errors", "IntegrationError"),
 }

@@ -214,6 +214,9 @@ def lyapunov_spectrum(
     scheme: str | None = None,
     progress: Callable[[str, float, float], None] | None = None,
     initial_state: np.ndarray | None = None,
+    checkpoint_path=None,
+    checkpoint_every: float = 60.0,
+    resume=None,
 ) -> SpectrumResult:
     """Lyapunov spectrum of a built-in system by tangent propagation and QR.
 
@@ -239,6 +242,13 @@ def lyapunov_spectrum(
     initial_state : ndarray, optional
         Start here instead of the system's seeded initial state (for example
         the last frame of a long simulation: see :func:`stchaos.io.last_state`).
+    checkpoint_path : path, optional
+        Write a checkpoint (state, tangent vectors, the local exponents so far,
+        the settings) into this HDF5 file at most every ``checkpoint_every``
+        seconds; :func:`resume_spectrum` continues from it. Needs ``system`` as
+        a name or path.
+    resume : solvers.lyapunov.EngineState, optional
+        Continue from this checkpoint (used by :func:`resume_spectrum`).
 
     Returns
     -------
@@ -253,6 +263,7 @@ def lyapunov_spectrum(
         was computed before (or None), and the message names a fix.
     """
     start = time.perf_counter()
+    target_name = system
     system, scene_numerics, scene_name = resolve_target(system, params)
     if seed is None:
         seed = scene_numerics.get("seed", 0)
@@ -278,11 +289,23 @@ def lyapunov_spectrum(
             full_spectrum=num["exponents"] == system.kernels.tangent_dim,
         )
 
+    checkpoint = None
+    if checkpoint_path is not None:
+        if not isinstance(target_name, str):
+            raise InputError("checkpoints need the system or scene given by name or path")
+        checkpoint = _Checkpointer(checkpoint_path, checkpoint_every, {
+            "target": target_name, "params": {k: str(v) for k, v in (params or {}).items()},
+            "exponents": num["exponents"], "dt": num["dt"], "t_transient": num["t_transient"],
+            "t_align": num["t_align"], "t_total": num["t_total"], "qr_every": num["qr_every"],
+            "seed": seed, "tol": tol, "scheme": num["scheme"],
+            "initial_state": None if initial_state is None else np.asarray(initial_state).tolist(),
+        })
     try:
         with threadpool_limits(limits=1):
             res = _engine(
                 stepper, y0, num["exponents"], t_total=num["t_total"], t_transient=num["t_transient"],
                 t_align=num["t_align"], qr_every=num["qr_every"], rng=rng, tol=tol, progress=progress,
+                checkpoint=checkpoint, resume=resume,
             )
     except IntegrationError as err:
         hint = (
@@ -295,3 +318,34 @@ def lyapunov_spectrum(
     except ValueError as err:
         raise InputError(str(err)) from None
     return wrap(res)
+
+
+class _Checkpointer:
+    """Stores the engine's state into an HDF5 file, at most every ``every`` seconds (atomically)."""
+
+    def __init__(self, path, every: float, settings: dict):
+        from . import io
+
+        io.check_writable(path)
+        self.path, self.every, self.settings = path, float(every), settings
+        self.last = -math.inf
+
+    def __call__(self, state):
+        from . import io
+
+        now = time.perf_counter()
+        if now - self.last >= self.every:
+            io.write_checkpoint(self.path, self.settings, state)
+            self.last = now
+
+
+def resume_spectrum(path, progress=None, checkpoint_every: float = 60.0) -> SpectrumResult:
+    """Continue the run whose checkpoint is in ``path``; the result equals the uninterrupted run's."""
+    from . import io
+
+    settings, state = io.read_checkpoint(path)
+    init = settings.pop("initial_state", None)
+    target, params = settings.pop("target"), settings.pop("params")
+    return lyapunov_spectrum(target, params, progress=progress, checkpoint_path=path,
+                             checkpoint_every=checkpoint_every, resume=state,
+                             initial_state=None if init is None else np.asarray(init), **settings)

@@ -11,6 +11,8 @@ import argparse
 import importlib
 import sys
 
+from analysis.validation import DataError
+
 from .commands import COMMANDS
 from .errors import InputError, IntegrationError
 
@@ -38,7 +40,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (InputError, IntegrationError) as err:
+    except (InputError, IntegrationError, DataError) as err:
         print(f"stchaos {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

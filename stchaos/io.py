@@ -116,6 +116,8 @@ def write_simulation(path, sim) -> Path:
         f.attrs["status"] = sim.status
         f.attrs["save_every"] = sim.numerics["save_every"]
         f.attrs["wall_s"] = sim.wall_s
+        if sim.settings:
+            f.attrs["settings_json"] = json.dumps(sim.settings)
         f.attrs["stchaos_version"] = __version__
         f.attrs["created"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
         _write_settings(f, sim.parameters, sim.numerics)
@@ -154,3 +156,84 @@ def last_state(path) -> np.ndarray:
     if not names:
         raise InputError(f"{path} holds no fields to start from")
     return np.concatenate([data[name][-1] for name in names])
+
+
+def write_scaling(path, result) -> Path:
+    """Write a :class:`stchaos.scaling.ScalingResult`: one group per length, summary as JSON."""
+    import h5py
+
+    from . import __version__
+
+    path = Path(path)
+    check_writable(path)
+    tmp = path.with_name(path.name + ".partial")
+    with h5py.File(tmp, "w") as f:
+        f.attrs["kind"] = "size_scaling"
+        f.attrs["target"] = result.target
+        f.attrs["stchaos_version"] = __version__
+        f.attrs["summary_json"] = json.dumps(result.to_dict())
+        for L, n, res in zip(result.lengths, result.grid_points, result.spectra):
+            g = f.create_group(f"L={L:g}")
+            g.attrs["length"] = L
+            g.attrs["n"] = n
+            g.create_dataset("exponents", data=res.exponents)
+            g.create_dataset("stderr", data=res.stderr)
+            g.create_dataset("local_exponents", data=res.lyapunov.local_exponents, compression="gzip")
+    os.replace(tmp, path)
+    return path
+
+
+def write_checkpoint(path, settings: dict, state) -> Path:
+    """A running spectrum's checkpoint: its settings (JSON) and the engine state (atomically)."""
+    import h5py
+
+    from . import __version__
+
+    path = Path(path)
+    tmp = path.with_name(path.name + ".partial")
+    filled = state.done if state.phase == "average" else 0
+    with h5py.File(tmp, "w") as f:
+        f.attrs["kind"] = "lyapunov_spectrum"
+        f.attrs["status"] = "running"
+        f.attrs["stchaos_version"] = __version__
+        f.attrs["settings_json"] = json.dumps(settings)
+        g = f.create_group("checkpoint")
+        g.attrs["phase"] = state.phase
+        g.attrs["done"] = state.done
+        g.attrs["n_intervals_total"] = state.log_r.shape[0]
+        g.create_dataset("state", data=state.state)
+        g.create_dataset("tangent", data=state.tangent)
+        g.create_dataset("log_r", data=state.log_r[:filled])
+        g.create_dataset("divergence", data=state.div[:filled])
+    os.replace(tmp, path)
+    return path
+
+
+def read_checkpoint(path):
+    """``(settings, EngineState)`` from a file written by :func:`write_checkpoint`."""
+    import h5py
+
+    from solvers.lyapunov import EngineState
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"file {path} does not exist")
+    try:
+        f = h5py.File(path, "r")
+    except OSError:
+        raise InputError(f"{path} is not a readable HDF5 file") from None
+    with f:
+        if "checkpoint" not in f:
+            status = f.attrs.get("status", "unknown")
+            raise InputError(f"{path} holds no checkpoint to resume (status: {status})")
+        settings = json.loads(f.attrs["settings_json"])
+        g = f["checkpoint"]
+        total = int(g.attrs["n_intervals_total"])
+        log_r_part, div_part = g["log_r"][()], g["divergence"][()]
+        k = settings["exponents"]
+        log_r, div = np.empty((total, k)), np.empty(total)
+        log_r[: log_r_part.shape[0]] = log_r_part
+        div[: div_part.shape[0]] = div_part
+        state = EngineState(str(g.attrs["phase"]), int(g.attrs["done"]), np.ascontiguousarray(g["state"][()]),
+                            np.ascontiguousarray(g["tangent"][()]), log_r, div)
+    return settings, state

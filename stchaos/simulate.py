@@ -38,6 +38,7 @@ class Simulation:
     frames: list = field(default_factory=list)  # each (n_fields, n)
     status: str = "running"
     wall_s: float = 0.0
+    settings: dict = field(default_factory=dict)  # how to rebuild the run (for --resume)
 
     def fields(self) -> dict:
         """name -> array (n_saved, n)."""
@@ -81,7 +82,8 @@ def stable_step_estimate(system, y, scheme: str) -> float:
 
 
 def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, scheme=None, seed=None,
-             out=None, checkpoint_every: float = 10.0, progress=None, initial_state=None) -> Simulation:
+             out=None, checkpoint_every: float = 10.0, progress=None, initial_state=None,
+             resume_frames=None) -> Simulation:
     """Run a scene (or system) and save its fields every ``save_every``.
 
     Parameters
@@ -98,6 +100,9 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
         ``progress("simulate", t, t_total)``.
     initial_state : ndarray, optional
         Start here instead of the seeded noise (times then count from 0).
+    resume_frames : (times, frames), optional
+        Frames of an interrupted run with the same settings: continue after
+        the last one (used by :func:`resume_simulation`).
 
     Returns
     -------
@@ -134,11 +139,22 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
     y = system.initial_state(rng) if initial_state is None else check_initial_state(system, initial_state)
     sim = Simulation(system=system.name, scene=scene_name, parameters=dict(system.values), numerics=numerics,
                      x=_grid(system), field_names=_field_names(system))
+    if isinstance(target, str):
+        sim.settings = {"target": target, "params": {k: str(v) for k, v in (params or {}).items()},
+                        "t_total": num["t_total"], "save_every": save_every, "dt": num["dt"],
+                        "scheme": num["scheme"], "seed": seed,
+                        "initial_state": None if initial_state is None else np.asarray(initial_state).tolist()}
     nf = system.kernels.n_fields
-    sim.times.append(0.0)
-    sim.frames.append(y.reshape(nf, -1).copy())
+    first = 0
+    if resume_frames is None:
+        sim.times.append(0.0)
+        sim.frames.append(y.reshape(nf, -1).copy())
+    else:
+        sim.times, sim.frames = list(resume_frames[0]), [np.asarray(f) for f in resume_frames[1]]
+        first = len(sim.times) - 1
+        y = np.array(sim.frames[-1], dtype=np.float64).ravel()  # a copy: the frame itself stays
     last_write = time.perf_counter()
-    for i in range(n_saves):
+    for i in range(first, n_saves):
         previous = y.copy()
         completed = stepper.advance(y, steps_per_save)
         if completed < steps_per_save or np.max(np.abs(y)) > BLOWUP:
@@ -190,3 +206,20 @@ def _failure(system, stepper, y_start, t_start, num, sim) -> IntegrationError:
            f"a step of about {suggestion:.2g} would work (--dt {suggestion:.2g})"
            + (", or use the scheme imex" if num["scheme"] != "imex" and "imex" in system.spec.schemes else ""))
     return IntegrationError(msg, t_fail, len(sim.times))
+
+
+def resume_simulation(path, progress=None, checkpoint_every: float = 10.0) -> Simulation:
+    """Continue the simulation whose file is ``path`` from its last frame; the frames equal the uninterrupted run's."""
+    from . import io
+
+    data = io.read_simulation(path)
+    settings = data["attrs"].get("settings_json")
+    if settings is None:
+        raise InputError(f"{path} does not record how it was run; it cannot be resumed")
+    settings = __import__("json").loads(settings)
+    init = settings.pop("initial_state", None)
+    names = [k for k in ("eps", "rho", "u") if k in data]
+    frames = np.stack([data[k] for k in names], axis=1)  # (n_saved, n_fields, n)
+    return simulate(settings.pop("target"), settings.pop("params"), out=path, progress=progress,
+                    checkpoint_every=checkpoint_every, resume_frames=(data["t"].tolist(), list(frames)),
+                    initial_state=None if init is None else np.asarray(init), **settings)

@@ -59,7 +59,7 @@ def test_human_readable_table(capsys):
     (["spectrum", "lorenz63", "--dt", "nan"], "finite"),
     (["spectrum", "lorenz63", "--out", "/nonexistent/dir/x.h5"], "does not exist"),
     (["spectrum", "lorenz63", "--dt", "0.2"], "non-finite"),
-    (["spectrum"], "required"),
+    (["spectrum"], "give a SYSTEM"),
 ])
 def test_user_errors_exit_2_with_one_line(args, fragment):
     proc = _run(*args)

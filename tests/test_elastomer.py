@@ -14,7 +14,8 @@ from solvers.jit import jit
 from solvers.steppers import make_stepper
 from stchaos import api
 from stchaos.systems import get_system
-from stchaos.systems.elastomer import EFFECTS, homogeneous_state, laplacian_symbol
+from stchaos.linear_stability import discrete_dispersion
+from stchaos.systems.elastomer import EFFECTS, homogeneous_state
 
 COMBOS = list(itertools.product((True, False), repeat=len(EFFECTS)))
 
@@ -111,21 +112,9 @@ def test_myosin_integral_conserved_without_turnover(rng):
 
 
 def _dispersion(values):
-    """MODEL.md's M(q) with q^2 replaced by the discrete symbol, every real Fourier mode."""
-    v = values
-    rho0 = 1.0 / v["k"]
-    sat = 1.0 + v["zeta2"] * rho0
-    A = v["B"] - v["c"] ** 2 - v["c"] * v["chi1"] * v["zeta1"] * rho0 / sat
-    Z = v["zeta1"] * v["chi0"] / sat**2
-    n = v["n"]
-    s = laplacian_symbol(n, v["length"] / n, v["order"])
-    eig = []
-    for m, q2 in enumerate(s):
-        h = q2 / (1 + q2)
-        M = np.array([[-h * A, -h * Z], [rho0 * h * A - (v["alpha"] + v["c"]), rho0 * h * Z - v["k"] - v["D"] * q2]])
-        mult = 1 if m == 0 or (n % 2 == 0 and m == n // 2) else 2
-        eig.extend(list(np.linalg.eigvals(M)) * mult)
-    return np.array(eig)
+    """MODEL.md's M(q) with q^2 replaced by the discrete symbol, every real Fourier mode
+    (closed form, written independently of the kernels: stchaos.linear_stability)."""
+    return discrete_dispersion(values).eigenvalues()
 
 
 def _tangent_matrix(system, y):

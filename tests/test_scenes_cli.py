@@ -86,6 +86,34 @@ def test_forced_explicit_step_stops_with_time_field_and_step(tmp_path):
         assert f["t"][-1] <= t_fail and np.all(np.isfinite(f["rho"][()]))
 
 
+def test_killed_simulation_resumes_to_the_uninterrupted_frames(tmp_path):
+    args = ["segregated", "--set", "n=32", "--t-total", "300", "--save-every", "0.5"]
+    whole = tmp_path / "whole.h5"
+    assert main(["simulate", *args, "--out", str(whole), "--quiet"]) == 0
+    part = tmp_path / "part.h5"
+    proc = subprocess.Popen([sys.executable, "-m", "stchaos", "simulate", *args, "--out", str(part),
+                             "--checkpoint-every", "0", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        try:
+            with h5py.File(part, "r") as f:
+                if f["t"].shape[0] > 20:
+                    break
+        except (OSError, KeyError):
+            pass
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    with h5py.File(part, "r") as f:
+        killed_at = f["t"].shape[0]
+    assert 20 < killed_at < 601
+    assert main(["simulate", "--resume", str(part), "--quiet"]) == 0
+    with h5py.File(whole) as a, h5py.File(part) as b:
+        assert b.attrs["status"] == "complete"
+        np.testing.assert_array_equal(a["t"][()], b["t"][()])
+        np.testing.assert_allclose(a["rho"][()], b["rho"][()], rtol=1e-13, atol=1e-13)
+
+
 def test_killed_run_leaves_a_readable_file(tmp_path):
     out = tmp_path / "killed.h5"
     proc = subprocess.Popen([sys.executable, "-m", "stchaos", "simulate", "kymchaos", "--set", "n=64",
@@ -111,6 +139,7 @@ def test_killed_run_leaves_a_readable_file(tmp_path):
 
 @pytest.mark.parametrize("args,fragment", [
     (["simulate", "nosuch", "--out", "x.h5"], "neither a scene"),
+    (["simulate", "pulse"], "--out"),
     (["simulate", "missing.toml", "--out", "x.h5"], "does not exist"),
     (["simulate", "pulse", "--set", "nosuch=1", "--out", "x.h5"], "unknown entry"),
     (["simulate", "pulse", "--set", "n=abc", "--out", "x.h5"], "integer"),

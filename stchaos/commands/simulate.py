@@ -9,7 +9,7 @@ def register(sub):
     p = sub.add_parser("simulate", help="simulate a scene, fields into HDF5",
                        description="Simulate a scene (or system); the fields eps and rho are saved every "
                                    "--save-every into FILE.h5, rewritten atomically as the run goes.")
-    p.add_argument("scene", help="scene name or .toml path (see 'stchaos scenes')")
+    p.add_argument("scene", nargs="?", help="scene name or .toml path (see 'stchaos scenes'); omit with --resume")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
     p.add_argument("--t-total", type=finite_float, metavar="T", help="simulated time")
     p.add_argument("--save-every", type=finite_float, metavar="DT", help="time between saved frames")
@@ -18,7 +18,8 @@ def register(sub):
     p.add_argument("--seed", type=int, help="seed of the initial noise")
     p.add_argument("--checkpoint-every", type=finite_float, default=10.0, metavar="SECONDS",
                    help="rewrite the file at most this often (default 10 s of wall time)")
-    p.add_argument("--out", required=True, metavar="FILE.h5", help="output file")
+    p.add_argument("--out", metavar="FILE.h5", help="output file (required unless --resume)")
+    p.add_argument("--resume", metavar="FILE.h5", help="continue the interrupted run in FILE.h5")
     p.add_argument("--initial", metavar="FILE.h5", help="start from the last frame of a simulation file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -27,14 +28,24 @@ def register(sub):
 
 def run(args) -> int:
     from .. import io
-    from ..simulate import simulate
+    from ..errors import InputError
+    from ..simulate import resume_simulation, simulate
 
+    if args.resume:
+        if args.scene:
+            raise InputError("--resume continues a run with its own settings: give no SCENE")
+        args.out = args.resume
+    elif not (args.scene and args.out):
+        raise InputError("give a SCENE and --out FILE.h5, or --resume FILE.h5")
     progress = Progress.for_args(args)
     try:
-        sim = simulate(args.scene, parse_set(args.set), t_total=args.t_total, save_every=args.save_every,
-                       dt=args.dt, scheme=args.scheme, seed=args.seed, out=args.out,
-                       checkpoint_every=args.checkpoint_every, progress=progress,
-                       initial_state=io.last_state(args.initial) if args.initial else None)
+        if args.resume:
+            sim = resume_simulation(args.resume, progress=progress, checkpoint_every=args.checkpoint_every)
+        else:
+            sim = simulate(args.scene, parse_set(args.set), t_total=args.t_total, save_every=args.save_every,
+                           dt=args.dt, scheme=args.scheme, seed=args.seed, out=args.out,
+                           checkpoint_every=args.checkpoint_every, progress=progress,
+                           initial_state=io.last_state(args.initial) if args.initial else None)
     finally:
         progress.close()
     fields = sim.fields()

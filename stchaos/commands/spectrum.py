@@ -9,7 +9,8 @@ from .common import Progress, finite_float, fmt, parse_set
 def register(sub):
     p = sub.add_parser("spectrum", help="Lyapunov spectrum by tangent propagation and QR",
                        description="Lyapunov spectrum of a built-in system by exact tangent propagation and QR.")
-    p.add_argument("system", help="system name, scene name or scene .toml path (see 'stchaos systems', 'stchaos scenes')")
+    p.add_argument("system", nargs="?", help="system name, scene name or scene .toml path (see 'stchaos systems', "
+                                             "'stchaos scenes'); omit with --resume")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--exponents", type=int, metavar="K", help="number of leading exponents (default: system's)")
     p.add_argument("--dt", type=finite_float, help="time step")
@@ -20,7 +21,11 @@ def register(sub):
     p.add_argument("--qr-every", type=int, metavar="M", help="steps between QR re-orthonormalisations")
     p.add_argument("--seed", type=int, help="seed of the initial state and tangent vectors (default: the scene's, else 0)")
     p.add_argument("--tol", type=finite_float, metavar="X", help="stop when every standard error is <= X")
-    p.add_argument("--out", metavar="FILE.h5", help="write the result and the local exponents to HDF5")
+    p.add_argument("--out", metavar="FILE.h5", help="write the result and the local exponents to HDF5 "
+                                                    "(and checkpoints while running)")
+    p.add_argument("--checkpoint-every", type=finite_float, default=60.0, metavar="SECONDS",
+                   help="with --out: write a checkpoint at most this often (default 60 s)")
+    p.add_argument("--resume", metavar="FILE.h5", help="continue the run whose checkpoint is in FILE.h5")
     p.add_argument("--initial", metavar="FILE.h5", help="start from the last frame of a simulation file")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -44,18 +49,29 @@ def print_spectrum(res) -> None:
 
 def run(args) -> int:
     from .. import api, io
+    from ..errors import InputError
 
+    if args.resume:
+        if args.system:
+            raise InputError("--resume continues a run with its own settings: give no SYSTEM")
+        args.out = args.out or args.resume
+    elif not args.system:
+        raise InputError("give a SYSTEM (or scene), or --resume FILE.h5")
     if args.out:
         io.check_writable(args.out)
     progress = Progress.for_args(args)
     try:
-        res = api.lyapunov_spectrum(
-            args.system, parse_set(args.set), exponents=args.exponents, dt=args.dt,
-            t_transient=args.t_transient, t_align=args.t_align, t_total=args.t_total,
-            qr_every=args.qr_every, seed=args.seed, tol=args.tol, scheme=args.scheme,
-            progress=progress,
-            initial_state=io.last_state(args.initial) if args.initial else None,
-        )
+        if args.resume:
+            res = api.resume_spectrum(args.resume, progress=progress, checkpoint_every=args.checkpoint_every)
+        else:
+            res = api.lyapunov_spectrum(
+                args.system, parse_set(args.set), exponents=args.exponents, dt=args.dt,
+                t_transient=args.t_transient, t_align=args.t_align, t_total=args.t_total,
+                qr_every=args.qr_every, seed=args.seed, tol=args.tol, scheme=args.scheme,
+                progress=progress,
+                initial_state=io.last_state(args.initial) if args.initial else None,
+                checkpoint_path=args.out, checkpoint_every=args.checkpoint_every,
+            )
     except IntegrationError as err:
         progress.close()
         partial = getattr(err, "partial", None)
