@@ -29,7 +29,18 @@ from .jit import kernel
 
 @kernel
 def cyclic_banded_factor(d, a, stencil):
-    """Factor ``M = diag(d) + a * circulant(stencil)``.
+    """Factor ``M = diag(d) + a * circulant(stencil)``."""
+    return cyclic_banded_factor_masked(d, a, stencil, np.zeros(0))
+
+
+@kernel
+def cyclic_banded_factor_masked(d, a, stencil, keep):
+    """Factor ``M = diag(d) + a * circulant(stencil)``, optionally restricted to a subsystem.
+
+    With a non-empty 0/1 array ``keep``, the couplings of every variable with
+    ``keep == 0`` are removed and its row becomes the identity: solving then
+    gives the subsystem's own system on the kept variables (the matrix
+    truncated to them) and leaves the others equal to the right-hand side.
 
     Parameters
     ----------
@@ -52,11 +63,14 @@ def cyclic_banded_factor(d, a, stencil):
     n = d.size
     w = (stencil.size - 1) // 2
     lu = np.zeros((n, 2 * w + 1))
+    masked = keep.size > 0
     for i in range(n):
         for o in range(-w, w + 1):
-            if 0 <= i + o < n:
+            if 0 <= i + o < n and not (masked and (keep[i] == 0.0 or keep[i + o] == 0.0)):
                 lu[i, w + o] = a * stencil[w + o]
         lu[i, w] += d[i]
+        if masked and keep[i] == 0.0:
+            lu[i, w] = 1.0
     for col in range(n):
         piv = lu[col, w]
         for i in range(col + 1, min(col + w + 1, n)):
@@ -74,10 +88,10 @@ def cyclic_banded_factor(d, a, stencil):
     for r in range(w):
         for c in range(w):
             o = (n - w + c) - r - n  # offset of the wrapped top-right entry
-            if -w <= o <= -1:
+            if -w <= o <= -1 and not (masked and (keep[r] == 0.0 or keep[n - w + c] == 0.0)):
                 K[r, w + c] = a * stencil[w + o]
             o = c - (n - w + r) + n  # offset of the wrapped bottom-left entry
-            if 1 <= o <= w:
+            if 1 <= o <= w and not (masked and (keep[n - w + r] == 0.0 or keep[c] == 0.0)):
                 K[w + r, c] = a * stencil[w + o]
     banded_solve(lu, z)
     small = np.eye(m)

@@ -105,7 +105,10 @@ class ETDRK4(Stepper):
             scipy.fft.irfft(Yhat, n=self._n, axis=1).reshape(self.kernels.dim, cols)
         )
 
-    def _run(self, y, V, n_intervals, m, qr, log_r, div):
+    def _run(self, y, V, n_intervals, m, qr, mask, log_r, div):
+        if mask.size:
+            raise ValueError("subsystem spectra are not available with etdrk4 (its stages are not local); "
+                             "use scheme rk4")
         kern = self.kernels
         k = V.shape[1]
         Y = np.empty((kern.dim, 1 + k))

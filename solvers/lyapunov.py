@@ -142,6 +142,7 @@ def lyapunov_spectrum(
     progress: Callable[[str, float, float], None] | None = None,
     checkpoint: Callable[[EngineState], None] | None = None,
     resume: EngineState | None = None,
+    tangent_mask: np.ndarray | None = None,
 ) -> LyapunovResult:
     """The ``k`` leading Lyapunov exponents of the map or flow behind ``stepper``.
 
@@ -177,6 +178,11 @@ def lyapunov_spectrum(
         Continue from a checkpoint of a run with the same arguments; the
         result equals that of the uninterrupted run (the chunks are the same
         steps in the same order).
+    tangent_mask : ndarray, shape (dim,), optional
+        Subsystem spectra (Carretero-González et al. 1999): the state evolves
+        unchanged while the tangent vectors live on the variables where the
+        mask is 1 and see the step's Jacobian truncated to them; ``k`` is then
+        at most the number of those variables.
 
     Returns
     -------
@@ -194,7 +200,14 @@ def lyapunov_spectrum(
     kern = stepper.kernels
     dt = stepper.dt
     k, m = int(k), int(qr_every)
-    if not 1 <= k <= kern.tangent_dim:
+    mask = None
+    if tangent_mask is not None:
+        mask = (np.asarray(tangent_mask, dtype=np.float64) != 0).astype(np.float64)
+        if mask.shape != (kern.dim,):
+            raise ValueError(f"tangent_mask must have {kern.dim} entries")
+        if not 1 <= k <= int(mask.sum()):
+            raise ValueError(f"number of exponents must be between 1 and the subsystem dimension {int(mask.sum())}, got {k}")
+    elif not 1 <= k <= kern.tangent_dim:
         raise ValueError(
             f"number of exponents must be between 1 and the tangent dimension "
             f"{kern.tangent_dim}, got {k}"
@@ -250,14 +263,15 @@ def lyapunov_spectrum(
             save("transient", done + step, empty)
             if progress:
                 progress("transient", (done + step) * dt, n_tr * dt)
-        st = EngineState("align", 0, y, random_orthonormal(kern.dim, k, rng, kern.project_tangent), st.log_r, st.div)
+        project = kern.project_tangent if mask is None else (lambda V: V.__imul__(mask[:, None]))
+        st = EngineState("align", 0, y, random_orthonormal(kern.dim, k, rng, project), st.log_r, st.div)
         save("align", 0, st.tangent)
     V = st.tangent
 
     # 2. tangent transient
     if st.phase == "align":
         for done, step in chunks(n_al, st.done):
-            completed, _, _ = stepper.run(y, V, step, m, qr=True)
+            completed, _, _ = stepper.run(y, V, step, m, qr=True, mask=mask)
             if completed < step:
                 t_fail = n_tr * dt + (done + completed) * tau
                 raise _failure(f"the integration became non-finite while aligning the tangent vectors at t={t_fail:g}", t_fail, None)
@@ -272,7 +286,7 @@ def lyapunov_spectrum(
     filled = st.done
     stop_reason = "t_total"
     for done, step in chunks(n_avg, st.done):
-        completed, lr, dv = stepper.run(y, V, step, m, qr=True)
+        completed, lr, dv = stepper.run(y, V, step, m, qr=True, mask=mask)
         log_r[done : done + completed] = lr[:completed]
         div[done : done + completed] = dv[:completed]
         filled = done + completed

@@ -28,6 +28,8 @@ import numpy as np
 from .jit import compile_closure, kernel, source_fingerprint
 from .system import Kernels
 
+_NONE = np.zeros(0, dtype=np.int64)  # no mean-free fields (a subsystem mask replaces that projection)
+
 #: name -> Stepper subclass
 SCHEMES: dict[str, type["Stepper"]] = {}
 
@@ -81,7 +83,7 @@ class Stepper:
         self.dt = dt
         self._mean_free = np.asarray(kernels.mean_free_fields, dtype=np.int64)
 
-    def run(self, y, V, n_intervals: int, m: int, qr: bool = True):
+    def run(self, y, V, n_intervals: int, m: int, qr: bool = True, mask=None):
         """Advance ``y`` and ``V`` in place.
 
         Parameters
@@ -94,6 +96,12 @@ class Stepper:
             Number of intervals and steps per interval.
         qr : bool
             Re-orthonormalise after each interval and record ``log|R_ii|``.
+        mask : ndarray, shape (dim,), optional
+            0/1 per state variable: subsystem spectra. The state evolves
+            unchanged; the tangent vectors live on the variables where the
+            mask is 1 and follow the Jacobian truncated to them (flows: every
+            stage of the tangent step truncated, i.e. the scheme applied to
+            ``dV/dt = P J P V``; maps: ``P DF P``).
 
         Returns
         -------
@@ -115,7 +123,10 @@ class Stepper:
             raise ValueError("need n_intervals >= 0 and m >= 1")
         log_r = np.zeros((n_intervals, V.shape[1]))
         div = np.zeros(n_intervals)
-        completed = self._run(y, V, n_intervals, m, bool(qr and V.shape[1] > 0), log_r, div)
+        mask = np.zeros(0) if mask is None else np.ascontiguousarray(mask, dtype=np.float64)
+        if mask.size not in (0, y.size):
+            raise ValueError(f"mask must have {y.size} entries")
+        completed = self._run(y, V, n_intervals, m, bool(qr and V.shape[1] > 0), mask, log_r, div)
         return int(completed), log_r, div
 
     def advance(self, y, n_steps: int) -> int:
@@ -123,7 +134,7 @@ class Stepper:
         completed, _, _ = self.run(y, np.zeros((y.size, 0)), n_steps, 1, qr=False)
         return completed
 
-    def _run(self, y, V, n_intervals, m, qr, log_r, div):  # pragma: no cover - abstract
+    def _run(self, y, V, n_intervals, m, qr, mask, log_r, div):  # pragma: no cover - abstract
         raise NotImplementedError
 
 
@@ -131,7 +142,7 @@ class Stepper:
 def _make_rk4(rhs, tangent, divergence, fingerprint):
     """Jitted RK4 for state and tangent block, with QR every ``m`` steps."""
 
-    def run(y, V, p, h, n_intervals, m, qr, n_fields, mean_free, log_r, div_out):
+    def run(y, V, p, h, n_intervals, m, qr, n_fields, mean_free, mask, log_r, div_out):
         key = fingerprint  # noqa: F841  (keys the disk cache on the kernel sources)
         n, k = V.shape
         k1 = np.empty(n)
@@ -149,6 +160,7 @@ def _make_rk4(rhs, tangent, divergence, fingerprint):
             for _ in range(m):
                 rhs(y, p, k1)
                 tangent(y, p, V, K1)
+                _apply_mask(K1, mask)
                 d1 = divergence(y, p)
                 for i in range(n):
                     ys[i] = y[i] + 0.5 * h * k1[i]
@@ -156,6 +168,7 @@ def _make_rk4(rhs, tangent, divergence, fingerprint):
                         Vs[i, j] = V[i, j] + 0.5 * h * K1[i, j]
                 rhs(ys, p, k2)
                 tangent(ys, p, Vs, K2)
+                _apply_mask(K2, mask)
                 d2 = divergence(ys, p)
                 for i in range(n):
                     ys[i] = y[i] + 0.5 * h * k2[i]
@@ -163,6 +176,7 @@ def _make_rk4(rhs, tangent, divergence, fingerprint):
                         Vs[i, j] = V[i, j] + 0.5 * h * K2[i, j]
                 rhs(ys, p, k3)
                 tangent(ys, p, Vs, K3)
+                _apply_mask(K3, mask)
                 d3 = divergence(ys, p)
                 for i in range(n):
                     ys[i] = y[i] + h * k3[i]
@@ -170,6 +184,7 @@ def _make_rk4(rhs, tangent, divergence, fingerprint):
                         Vs[i, j] = V[i, j] + h * K3[i, j]
                 rhs(ys, p, k4)
                 tangent(ys, p, Vs, K4)
+                _apply_mask(K4, mask)
                 d4 = divergence(ys, p)
                 for i in range(n):
                     y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -177,7 +192,7 @@ def _make_rk4(rhs, tangent, divergence, fingerprint):
                         V[i, j] += h / 6.0 * (K1[i, j] + 2.0 * K2[i, j] + 2.0 * K3[i, j] + K4[i, j])
                 acc += h / 6.0 * (d1 + 2.0 * d2 + 2.0 * d3 + d4)
             div_out[it] = acc
-            if not _finish_interval(y, V, qr, n_fields, mean_free, log_r, it):
+            if not _finish_interval(y, V, qr, n_fields, mean_free, mask, log_r, it):
                 return it
         return n_intervals
 
@@ -188,7 +203,7 @@ def _make_rk4(rhs, tangent, divergence, fingerprint):
 def _make_map(step, tangent, log_det, fingerprint):
     """Jitted iteration of a map with its tangent map, QR every ``m`` iterations."""
 
-    def run(y, V, p, h, n_intervals, m, qr, n_fields, mean_free, log_r, div_out):
+    def run(y, V, p, h, n_intervals, m, qr, n_fields, mean_free, mask, log_r, div_out):
         key = fingerprint  # noqa: F841
         n, k = V.shape
         y_next = np.empty(n)
@@ -201,8 +216,9 @@ def _make_map(step, tangent, log_det, fingerprint):
                 acc += log_det(y, p)
                 y[:] = y_next
                 V[:, :] = V_next
+                _apply_mask(V, mask)
             div_out[it] = acc
-            if not _finish_interval(y, V, qr, n_fields, mean_free, log_r, it):
+            if not _finish_interval(y, V, qr, n_fields, mean_free, mask, log_r, it):
                 return it
         return n_intervals
 
@@ -210,7 +226,18 @@ def _make_map(step, tangent, log_det, fingerprint):
 
 
 @kernel
-def _finish_interval(y, V, qr, n_fields, mean_free, log_r, it):
+def _apply_mask(V, mask):
+    """Truncate the tangent vectors to a subsystem: zero the rows where ``mask`` is 0 (no-op if empty)."""
+    if mask.size > 0:
+        n, k = V.shape
+        for i in range(n):
+            if mask[i] == 0.0:
+                for j in range(k):
+                    V[i, j] = 0.0
+
+
+@kernel
+def _finish_interval(y, V, qr, n_fields, mean_free, mask, log_r, it):
     """End of an interval: finiteness check, mean projection, QR. False on failure."""
     for i in range(y.size):
         if not math.isfinite(y[i]):
@@ -239,6 +266,9 @@ def _finish_interval(y, V, qr, n_fields, mean_free, log_r, it):
                 return False
             log_r[it, j] = math.log(r)
         V[:, :] = Q
+        # the reflectors leave round-off outside a subsystem: an invariant, neutral
+        # direction that would otherwise grow into a spurious zero exponent
+        _apply_mask(V, mask)
     return True
 
 
@@ -252,13 +282,13 @@ class _CompiledStepper(Stepper):
         self._kernel = self._build(kernels)
 
     def _build(self, k: Kernels):
-        fp = source_fingerprint(k.rhs, k.tangent, k.divergence, _finish_interval)
+        fp = source_fingerprint(k.rhs, k.tangent, k.divergence, _finish_interval, _apply_mask)
         return type(self)._factory(k.rhs, k.tangent, k.divergence, fp)
 
-    def _run(self, y, V, n_intervals, m, qr, log_r, div):
+    def _run(self, y, V, n_intervals, m, qr, mask, log_r, div):
         return self._kernel(
             y, V, self.kernels.params, self.dt, n_intervals, m, qr,
-            self.kernels.n_fields, self._mean_free, log_r, div,
+            self.kernels.n_fields, self._mean_free if mask.size == 0 else _NONE, mask, log_r, div,
         )
 
 

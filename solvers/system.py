@@ -22,8 +22,9 @@ stiff part that is cheap to solve for (implicit-explicit schemes) supplies
 ``explicit(y, p, out)``, ``explicit_tangent(y, p, V, out)``,
 ``implicit(y, p, out)``, ``implicit_tangent(y, p, V, out)``,
 ``implicit_solve(r, p, hg, out)`` (the ``Y`` with ``Y - hg F_I(Y) = r``) and
-``implicit_solve_tangent(Y, p, hg, R, out)`` (the ``dY`` with
-``dY - hg J_I(Y) dY = R``, at that solution ``Y``).
+``implicit_solve_tangent(Y, p, hg, R, out, mask)`` (the ``dY`` with
+``dY - hg J_I(Y) dY = R``, at that solution ``Y``; with a non-empty 0/1
+``mask``, ``J_I`` truncated to the masked variables, for subsystem spectra).
 """
 
 from __future__ import annotations

@@ -217,6 +217,7 @@ def lyapunov_spectrum(
     checkpoint_path=None,
     checkpoint_every: float = 60.0,
     resume=None,
+    tangent_mask: np.ndarray | None = None,
 ) -> SpectrumResult:
     """Lyapunov spectrum of a built-in system by tangent propagation and QR.
 
@@ -249,6 +250,9 @@ def lyapunov_spectrum(
         a name or path.
     resume : solvers.lyapunov.EngineState, optional
         Continue from this checkpoint (used by :func:`resume_spectrum`).
+    tangent_mask : ndarray, optional
+        Subsystem spectrum: tangent vectors truncated to the state variables
+        where the mask is 1 (see :mod:`stchaos.subsystems_tangent`).
 
     Returns
     -------
@@ -286,7 +290,7 @@ def lyapunov_spectrum(
         return SpectrumResult(
             system=system.name, parameters=dict(system.values), numerics=num, lyapunov=res,
             wall_s=time.perf_counter() - start, status=status, is_map=system.kernels.kind == "map",
-            full_spectrum=num["exponents"] == system.kernels.tangent_dim,
+            full_spectrum=num["exponents"] == system.kernels.tangent_dim and tangent_mask is None,
         )
 
     checkpoint = None
@@ -305,7 +309,7 @@ def lyapunov_spectrum(
             res = _engine(
                 stepper, y0, num["exponents"], t_total=num["t_total"], t_transient=num["t_transient"],
                 t_align=num["t_align"], qr_every=num["qr_every"], rng=rng, tol=tol, progress=progress,
-                checkpoint=checkpoint, resume=resume,
+                checkpoint=checkpoint, resume=resume, tangent_mask=tangent_mask,
             )
     except IntegrationError as err:
         hint = (

@@ -26,7 +26,7 @@ def _python_run(stepper, y, V, steps):
     div = np.zeros(1)
     k = stepper.kernels
     done = stepper._kernel.py_func(y, V, k.params, stepper.dt, 1, steps, False, k.n_fields,
-                                   np.asarray(k.mean_free_fields, dtype=np.int64), log_r, div)
+                                   np.asarray(k.mean_free_fields, dtype=np.int64), np.zeros(0), log_r, div)
     assert done == 1
 
 

@@ -28,7 +28,9 @@ def register(sub):
         description="Split a (time, space) field into windows of s adjacent sites, estimate each window's "
                     "Lyapunov spectrum from the data (local linear fits, TISEAN lyap_spec), at several "
                     "placements, and fit the number of positive exponents and the largest exponent against s.")
-    p.add_argument("file", help="HDF5 file: what 'stchaos simulate' writes, or any file with a (time, space) dataset")
+    p.add_argument("file", help="HDF5 file: what 'stchaos simulate' writes, or any file with a (time, space) "
+                                "dataset (spectra from the data); or a scene or system name (spectra from the "
+                                "tangent dynamics truncated to each window)")
     p.add_argument("--field", default="rho", help="field of a simulation file (default rho)")
     p.add_argument("--dataset", metavar="PATH", help="any (time, space) dataset (overrides --field)")
     p.add_argument("--sizes", type=_sizes, default=[1, 2, 4, 8, 16], metavar="S1,S2,...",
@@ -43,6 +45,15 @@ def register(sub):
     p.add_argument("--neighbours", type=int, metavar="K", help="neighbours per local fit (default max(30, 2 (D + 1)))")
     p.add_argument("--theiler", type=int, default=0, metavar="W", help="Theiler window in samples (default 0)")
     p.add_argument("--plot", metavar="FILE.png", help="draw both scalings against s")
+    tg = p.add_argument_group("tangent dynamics (when FILE is a scene or system)")
+    tg.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
+    tg.add_argument("--exponents", type=int, metavar="K", help="exponents per window (default: all)")
+    tg.add_argument("--t-total", type=finite_float, metavar="T", help="averaging time per window")
+    tg.add_argument("--t-transient", type=finite_float, metavar="T")
+    tg.add_argument("--t-align", type=finite_float, metavar="T")
+    tg.add_argument("--seed", type=int)
+    tg.add_argument("--initial", metavar="FILE.h5", help="start from the last frame of a simulation file")
+    tg.add_argument("--rescaled-plot", metavar="FILE.png", help="subsystem spectra against j/s on one plot")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run)
 
@@ -122,8 +133,11 @@ def run(args) -> int:
     from ..io import check_writable
     from ..series_io import read_field
 
-    if args.plot:
-        check_writable(args.plot)
+    for path in (args.plot, args.rescaled_plot):
+        if path:
+            check_writable(path)
+    if _is_model(args.file):
+        return _run_tangent(args)
     series = read_field(args.file, field=args.field, dataset=args.dataset, dt=args.dt)
     if args.skip:
         if not 0 <= args.skip < series.data.shape[0] - 1:
@@ -143,4 +157,45 @@ def run(args) -> int:
         print(json.dumps(d))
     else:
         print_table(d)
+    return 0
+
+
+def _is_model(name: str) -> bool:
+    from ..scenes import is_scene
+    from ..systems import SYSTEMS
+
+    return not name.endswith((".h5", ".hdf5")) and (is_scene(name) or name in SYSTEMS)
+
+
+def _run_tangent(args) -> int:
+    from .. import io
+    from ..subsystems_tangent import plot_rescaled, tangent_subsystems
+    from .common import Progress, parse_set
+
+    progress = Progress.for_args(args)
+    try:
+        d = tangent_subsystems(args.file, parse_set(args.set), sizes=args.sizes, placements=args.placements,
+                               exponents=args.exponents, dt=args.dt, t_total=args.t_total,
+                               t_transient=args.t_transient, t_align=args.t_align, seed=args.seed,
+                               progress=progress,
+                               initial_state=io.last_state(args.initial) if args.initial else None)
+    finally:
+        progress.close()
+    if args.plot:
+        plot(d, args.plot)
+    if args.rescaled_plot:
+        plot_rescaled(d, args.rescaled_plot)
+    if args.json:
+        print(json.dumps(_clean(d)))
+        return 0
+    print(f"tangent subsystem spectra of {d['parameters_used']['source']}: {d['parameters_used']['n_sites']} sites, "
+          f"{args.placements} placements, {d['wall_s']:.1f} s")
+    print(f"{'s':>4s} {'positive':>10s} {'spread':>8s} {'largest':>12s} {'spread':>9s}   ({d['units']})")
+    for i, s in enumerate(d["sizes"]):
+        print(f"{s:4d} {d['n_positive']['mean'][i]:10.2f} {d['n_positive']['spread'][i]:8.2f} "
+              f"{d['max_exponent']['mean'][i]:12.5g} {d['max_exponent']['spread'][i]:9.2g}")
+    for key in ("n_positive", "max_exponent"):
+        f = d["fits"][key]
+        if f is not None:
+            print(f"fit {key} = {f['slope']:.4g} s + {f['intercept']:.4g}, r^2 {f['r2']:.3f}")
     return 0

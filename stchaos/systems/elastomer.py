@@ -40,7 +40,7 @@ import math
 
 import numpy as np
 
-from solvers.banded import cyclic_banded_factor, cyclic_banded_solve
+from solvers.banded import cyclic_banded_factor, cyclic_banded_factor_masked, cyclic_banded_solve
 from solvers.jit import kernel
 from solvers.system import Kernels
 
@@ -296,8 +296,9 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
                 out[n + i, j] = s
 
     @kernel
-    def implicit_matrix(eps, p, hg):
-        """Factors of (1 + hg kappa(eps)) - hg D G, the rho block of each stage solve."""
+    def implicit_matrix(eps, p, hg, keep):
+        """Factors of (1 + hg kappa(eps)) - hg D G, the rho block of each stage solve
+        (truncated to the cells where ``keep`` is 1, if ``keep`` is not empty)."""
         n = eps.size
         mlo, grad, interp, g, c_gh, gh = layout(p)
         d = np.ones(n)
@@ -305,24 +306,24 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
             for i in range(n):
                 d[i] += hg * kappa(eps[i], p)
         scale = -hg * p[8] if diffusion else 0.0
-        return cyclic_banded_factor(d, scale, g)
+        return cyclic_banded_factor_masked(d, scale, g, keep)
 
     @kernel
     def implicit_solve(r, p, hg, out):
         n = r.size // 2
         for i in range(n):
             out[i] = r[i]
-        lu, z, ck = implicit_matrix(r[:n], p, hg)
+        lu, z, ck = implicit_matrix(r[:n], p, hg, np.zeros(0))
         b = np.empty((n, 1))
         b[:, 0] = r[n:]
         cyclic_banded_solve(lu, z, ck, b)
         out[n:] = b[:, 0]
 
     @kernel
-    def implicit_solve_tangent(Y, p, hg, R, out):
+    def implicit_solve_tangent(Y, p, hg, R, out, mask):
         n = Y.size // 2
         k = R.shape[1]
-        lu, z, ck = implicit_matrix(Y[:n], p, hg)
+        lu, z, ck = implicit_matrix(Y[:n], p, hg, mask[n:] if mask.size > 0 else mask)
         b = np.empty((n, k))
         for i in range(n):
             kap = kappa(Y[i], p)
