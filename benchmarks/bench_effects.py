@@ -20,7 +20,9 @@ from stchaos.systems.elastomer import EFFECTS
 
 def timing(overrides, k, steps, repeats=5):
     scene = load_scene("kymchaos", overrides)
-    stepper = make_stepper("imex", scene.system.kernels, 2e-3)
+    # a small step keeps every variant finite over the timed steps (viscosity off is ill-posed
+    # and blows up within a few time units); the cost of a step does not depend on its size
+    stepper = make_stepper("imex", scene.system.kernels, 1e-4)
     rng = np.random.default_rng(0)
     y = scene.system.initial_state(rng)
     V = np.ascontiguousarray(np.linalg.qr(rng.standard_normal((y.size, k)))[0]) if k else np.zeros((y.size, 0))

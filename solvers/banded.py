@@ -22,6 +22,8 @@ References
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .jit import kernel
@@ -101,7 +103,15 @@ def cyclic_banded_factor_masked(d, a, stencil, keep):
             for q in range(m):
                 s += K[r, q] * z[q if q < w else n - m + q, c]
             small[r, c] += s
-    ck = np.linalg.solve(small, K) if m > 0 else K
+    finite = True
+    for r in range(m):
+        for c in range(m):
+            if not math.isfinite(small[r, c]):
+                finite = False
+    if m > 0 and finite:
+        ck = np.linalg.solve(small, K)
+    else:  # a blown-up state: propagate non-finite numbers for the caller to detect, never raise here
+        ck = K * math.nan if m > 0 else K
     return lu, z, ck
 
 

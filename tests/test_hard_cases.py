@@ -147,3 +147,10 @@ def test_extreme_parameter_magnitudes_lorenz63():
                                 qr_every=50, seed=0)
     assert np.all(np.isfinite(res.exponents))
     assert abs(res.exponents.sum() + (10 + 1 + 8 / 3)) < 1e-3
+
+
+def test_blow_up_inside_the_implicit_solve_is_reported_not_raised(tmp_path):
+    """Without viscosity the strain equation is ill-posed (growth ~ q^2): the run blows up, and the
+    failure must come back as a clear IntegrationError, not as an exception from inside LAPACK."""
+    with pytest.raises(IntegrationError, match="stopped being finite"):
+        simulate("kymchaos", {"n": 64, "viscosity": False}, t_total=50.0, save_every=1.0, out=tmp_path / "v.h5")
