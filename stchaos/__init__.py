@@ -22,6 +22,9 @@ _EXPORTS = {
     "lyapunov_spectrum_from_data": ("analysis.local_linear_spectrum", "lyapunov_spectrum_from_data"),
     "subsystem_spectra": ("analysis.subsystems", "subsystem_spectra"),
     "embed": ("analysis.embedding", "embed"),
+    "sweep": ("stchaos.sweep", "sweep"),
+    "simulate": ("stchaos.simulate", "simulate"),
+    "size_scaling": ("stchaos.scaling", "size_scaling"),
     "InputError": ("stchaos.errors", "InputError"),
     "IntegrationError": ("stchaos.errors", "IntegrationError"),
 }

@@ -79,7 +79,8 @@ def _parse_lengths(lengths) -> list[float]:
 
 
 def size_scaling(target: str, params: dict | None = None, *, lengths, exponents: int | None = None,
-                 fraction: float | None = None, progress=None, **numerics) -> ScalingResult:
+                 fraction: float | None = None, progress=None, scheduler=None, workers: int | None = None,
+                 **numerics) -> ScalingResult:
     """Spectra of ``target`` at each length (fixed grid spacing) and fits against length.
 
     Parameters
@@ -93,8 +94,26 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
         Number of exponents at every length.
     fraction : float, optional
         Or the leading fraction of the tangent dimension at each length.
+    progress : callable, optional
+        ``progress(phase, done, total)``: per length and phase when
+        sequential, ``("lengths", done, total)`` on a cluster.
+    scheduler : str, optional
+        Compute the lengths as points of a sweep (:mod:`stchaos.sweep`) on the
+        dask cluster at this address.
+    workers : int, optional
+        Or on an embedded dask LocalCluster with this many worker processes.
+        Without ``scheduler`` and ``workers`` the lengths run one after
+        another in this process (the default). The result is the same either
+        way (same seeds, same numerics).
     **numerics
         dt, t_transient, t_align, t_total, qr_every, seed, tol, scheme.
+
+    Raises
+    ------
+    InputError
+        Bad lengths, parameters or numerics (all checked before computing).
+    IntegrationError
+        A length blew up (on a cluster the message names the length).
     """
     from .api import lyapunov_spectrum, resolve_target
 
@@ -112,17 +131,24 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
         raise InputError(f"{target} has no length and n parameters to scale")
     dx = system.values["length"] / system.values["n"]
     result = ScalingResult(target=target, lengths=lengths, grid_points=[])
-    for i, L in enumerate(lengths):
+    plan = []  # (L, n, overrides, k) per length, all checked before anything is computed
+    for L in lengths:
         n = max(8, int(round(L / dx)))
         sized = {**params, "length": L, "n": n}
         sys_L, _, _ = resolve_target(target, sized)
         k = exponents if exponents is not None else max(1, math.ceil(fraction * sys_L.kernels.tangent_dim))
         if k > sys_L.kernels.tangent_dim:
             raise InputError(f"{k} exponents asked at length {L:g}, but its tangent dimension is {sys_L.kernels.tangent_dim}")
-        stage = (lambda phase, done, total, i=i: progress(f"L={lengths[i]:g} {phase}", done, total)) if progress else None
-        res = lyapunov_spectrum(target, sized, exponents=k, progress=stage, **numerics)
-        result.grid_points.append(n)
-        result.spectra.append(res)
+        plan.append((L, n, sized, k))
+    if scheduler is None and workers is None:
+        for i, (L, n, sized, k) in enumerate(plan):
+            stage = (lambda phase, done, total, i=i: progress(f"L={lengths[i]:g} {phase}", done, total)) if progress else None
+            res = lyapunov_spectrum(target, sized, exponents=k, progress=stage, **numerics)
+            result.grid_points.append(n)
+            result.spectra.append(res)
+    else:
+        result.spectra = _on_cluster(target, plan, numerics, scheduler, workers, progress)
+        result.grid_points = [n for _, n, _, _ in plan]
     meas = result.measures()
     for m in MEASURES:
         values = meas[m]
@@ -132,6 +158,36 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
             result.fits[m] = linear_fit(lengths, values)
     result.wall_s = time.perf_counter() - start
     return result
+
+
+def _on_cluster(target, plan, numerics, scheduler, workers, progress) -> list:
+    """The lengths of ``plan`` as sweep points on a dask cluster; their SpectrumResults in order."""
+    from solvers.steppers import IntegrationError
+
+    from .sweep import PointTask, check_cluster, check_point, run_points
+
+    check_cluster(scheduler, workers)
+    numerics = {k: v for k, v in numerics.items() if v is not None}
+    tasks = []
+    for L, n, sized, k in plan:
+        task = PointTask(group=f"L={L:g}", values={"length": L, "n": n}, params=sized,
+                         numerics={**numerics, "exponents": k})
+        try:
+            check_point(target, task.params, task.numerics, "spectrum")
+        except InputError as err:
+            raise InputError(f"length {L:g}: {err}") from None
+        tasks.append(task)
+    outcomes = run_points(target, tasks, measure="spectrum", scheduler=scheduler, workers=workers,
+                          progress=(lambda phase, done, total: progress("lengths", done, total)) if progress else None)
+    for (L, _, _, _), outcome in zip(plan, outcomes):
+        if outcome.status != "complete":
+            message = f"length {L:g}: {outcome.message}"
+            if outcome.error_type == "IntegrationError":
+                raise IntegrationError(message, math.nan, 0)
+            if outcome.error_type == "InputError":
+                raise InputError(message)
+            raise RuntimeError(message)
+    return [outcome.result for outcome in outcomes]
 
 
 def plot_scaling(result: ScalingResult, path) -> None:

@@ -21,6 +21,8 @@ def register(sub):
     p.add_argument("--t-align", type=finite_float, metavar="T")
     p.add_argument("--t-total", type=finite_float, metavar="T")
     p.add_argument("--seed", type=int)
+    p.add_argument("--workers", type=int, metavar="N", help="run the lengths on a local dask cluster of N workers")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run the lengths on an existing dask cluster")
     p.add_argument("--plot", metavar="FILE.png", help="fits and density collapse")
     p.add_argument("--out", metavar="FILE.h5", help="every spectrum and the summary")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -39,7 +41,8 @@ def run(args) -> int:
     try:
         res = size_scaling(args.target, parse_set(args.set), lengths=args.lengths, exponents=args.exponents,
                            fraction=args.fraction, dt=args.dt, t_transient=args.t_transient,
-                           t_align=args.t_align, t_total=args.t_total, seed=args.seed, progress=progress)
+                           t_align=args.t_align, t_total=args.t_total, seed=args.seed, progress=progress,
+                           workers=args.workers, scheduler=args.scheduler)
     finally:
         progress.close()
     if args.plot:
