@@ -129,18 +129,25 @@ def write_simulation(path, sim) -> Path:
     return path
 
 
-def read_simulation(path) -> dict:
-    """Read a simulation file: ``{"t", "x", fields..., "attrs", "parameters"}``."""
+def open_hdf5(path):
+    """Open an HDF5 file for reading, or raise InputError saying why not."""
     import h5py
 
     path = Path(path)
     if not path.is_file():
         raise InputError(f"file {path} does not exist")
     try:
-        f = h5py.File(path, "r")
+        return h5py.File(path, "r")
     except OSError:
         raise InputError(f"{path} is not a readable HDF5 file") from None
-    with f:
+
+
+def read_simulation(path) -> dict:
+    """Read a simulation file: ``{"t", "x", fields..., "attrs", "parameters"}``."""
+    import h5py
+
+    path = Path(path)
+    with open_hdf5(path) as f:
         if f.attrs.get("kind") != "simulation":
             raise InputError(f"{path} is not a simulation file written by 'stchaos simulate'")
         out = {name: f[name][()] for name in f if isinstance(f[name], h5py.Dataset)}
@@ -211,18 +218,10 @@ def write_checkpoint(path, settings: dict, state) -> Path:
 
 def read_checkpoint(path):
     """``(settings, EngineState)`` from a file written by :func:`write_checkpoint`."""
-    import h5py
-
     from solvers.lyapunov import EngineState
 
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"file {path} does not exist")
-    try:
-        f = h5py.File(path, "r")
-    except OSError:
-        raise InputError(f"{path} is not a readable HDF5 file") from None
-    with f:
+    with open_hdf5(path) as f:
         if "checkpoint" not in f:
             status = f.attrs.get("status", "unknown")
             raise InputError(f"{path} holds no checkpoint to resume (status: {status})")

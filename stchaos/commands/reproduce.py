@@ -3,18 +3,7 @@
 import json
 
 from .common import Progress, finite_float, parse_set
-
-
-def _sizes(text):
-    import argparse
-
-    try:
-        sizes = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"takes comma-separated integers, got {text!r}") from None
-    if not sizes or min(sizes) < 1:
-        raise argparse.ArgumentTypeError(f"sizes must be positive integers, got {text!r}")
-    return sizes
+from .subsystems import _sizes
 
 
 def register(sub):

@@ -111,9 +111,9 @@ def plot(d: dict, path) -> None:
     plt.close(fig)
 
 
-def print_table(d: dict) -> None:
+def print_table(d: dict, header: str | None = None) -> None:
     p = d["parameters_used"]
-    print(f"subsystems of {p['source']}: {p['n_times']} times x {p['n_sites']} sites, "
+    print(header or f"subsystems of {p['source']}: {p['n_times']} times x {p['n_sites']} sites, "
           f"{p['placements']} placements, {d['wall_s']:.1f} s; dt {p['dt']:g} ({p['dt_source']})")
     print(f"{'s':>4s} {'positive':>10s} {'spread':>8s} {'largest':>12s} {'spread':>9s}   ({d['units']})")
     for i, s in enumerate(d["sizes"]):
@@ -188,14 +188,6 @@ def _run_tangent(args) -> int:
     if args.json:
         print(json.dumps(_clean(d)))
         return 0
-    print(f"tangent subsystem spectra of {d['parameters_used']['source']}: {d['parameters_used']['n_sites']} sites, "
-          f"{args.placements} placements, {d['wall_s']:.1f} s")
-    print(f"{'s':>4s} {'positive':>10s} {'spread':>8s} {'largest':>12s} {'spread':>9s}   ({d['units']})")
-    for i, s in enumerate(d["sizes"]):
-        print(f"{s:4d} {d['n_positive']['mean'][i]:10.2f} {d['n_positive']['spread'][i]:8.2f} "
-              f"{d['max_exponent']['mean'][i]:12.5g} {d['max_exponent']['spread'][i]:9.2g}")
-    for key in ("n_positive", "max_exponent"):
-        f = d["fits"][key]
-        if f is not None:
-            print(f"fit {key} = {f['slope']:.4g} s + {f['intercept']:.4g}, r^2 {f['r2']:.3f}")
+    print_table(d, f"tangent subsystem spectra of {d['parameters_used']['source']}: "
+                   f"{d['parameters_used']['n_sites']} sites, {args.placements} placements, {d['wall_s']:.1f} s")
     return 0
