@@ -4,7 +4,11 @@
 
 henon_x.npy        5000 iterations of the Hénon map's x (a = 1.4, b = 0.3), after 1000 discarded
 lorenz63_xyz.csv   20000 samples of Lorenz-63 (x, y, z) at dt = 0.01, after t = 100 discarded
+kymchaos_state.npy the state (eps then rho, 2 x 256 values) of the kymchaos scene (order 4, seed 0) at
+                   t = 1100, in its chaotic regime (a few minutes to remake: pass --with-kymchaos)
 """
+
+import sys
 
 from pathlib import Path
 
@@ -38,5 +42,14 @@ def main():
                comments="", fmt="%.10g")
 
 
+def kymchaos_state():
+    from stchaos.simulate import simulate
+
+    sim = simulate("kymchaos", t_total=1100.0, save_every=50.0, seed=0)
+    np.save(HERE / "kymchaos_state.npy", np.concatenate(list(sim.frames[-1])))
+
+
 if __name__ == "__main__":
     main()
+    if "--with-kymchaos" in sys.argv:
+        kymchaos_state()

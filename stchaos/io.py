@@ -157,7 +157,14 @@ def read_simulation(path) -> dict:
 
 
 def last_state(path) -> np.ndarray:
-    """The last frame of a simulation file as a state vector (fields one after another)."""
+    """The last frame of a simulation file as a state vector (fields one after another).
+
+    A ``.npy`` file is taken as the state vector itself.
+    """
+    if str(path).endswith(".npy"):
+        if not Path(path).is_file():
+            raise InputError(f"file {path} does not exist")
+        return np.load(path)
     data = read_simulation(path)
     names = [k for k in ("eps", "rho") if k in data] or [k for k in ("u",) if k in data]
     if not names:

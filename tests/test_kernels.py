@@ -17,6 +17,8 @@ CASES = {
     "ks4": ("ks", {"n": 32, "order": 4}),
     "elastomer": ("elastomer", {"n": 16}),
     "elastomer4": ("elastomer", {"n": 16, "order": 4}),
+    "galerkin1": ("galerkin1", {}),
+    "galerkin2": ("galerkin2", {}),
 }
 
 

@@ -19,6 +19,8 @@ CASES = [
     ("elastomer", {"n": 16}, "imex", 1e-2),
     ("elastomer", {"n": 16, "order": 4}, "imex", 1e-2),
     ("elastomer", {"n": 16}, "rk4", 1e-3),
+    ("galerkin1", {}, "rk4", 1e-3),
+    ("galerkin2", {}, "rk4", 5e-4),
 ]
 
 
