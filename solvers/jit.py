@@ -19,6 +19,7 @@ callers detect, not be optimised away (``nnan``/``ninf``).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import types
@@ -68,11 +69,13 @@ def _source_files(fn, seen: set, depth: int = 2) -> set[str]:
     return files
 
 
+@functools.lru_cache(maxsize=None)
 def source_fingerprint(*fns) -> str:
     """A short hash of the source files that define ``fns`` and their callees.
 
     Factories capture it so that the on-disk cache of a closure is keyed on
-    the kernel sources it inlines, not only on their names.
+    the kernel sources it inlines, not only on their names. Memoised: the
+    files are read once per process, not at every stepper a sweep builds.
     """
     seen: set = set()
     files: set[str] = set()

@@ -234,6 +234,31 @@ def _header_rows(path: Path) -> int:
 # --- npy -------------------------------------------------------------------------------------
 
 
+def _select_columns(arr, column, multi, path, what, kind, name_of, too_many):
+    """Pick ``column`` of a (time, column) array, or accept a 1-D series; ``(array, labels)``.
+
+    ``what`` names the source in messages ("x.npy", "dataset /a"), ``kind`` says
+    what a 2-D source is called, ``name_of`` labels a picked column.
+    """
+    label = [what.removeprefix("dataset ")]
+    if column is not None:
+        if arr.ndim != 2:
+            raise InputError(f"{what} is {arr.ndim}-D (shape {arr.shape}); --column needs a 2-D (time, column) {kind}")
+        cols = _pick_columns(str(column), [], arr.shape[1], path)
+        arr = arr[:, cols]
+        label = [name_of(c) for c in cols]
+        if len(cols) == 1 and not multi:
+            arr = arr[:, 0]
+    elif arr.ndim == 2 and not multi:
+        if arr.shape[1] == 1:
+            arr = arr[:, 0]
+        else:
+            raise InputError(f"{what} is 2-D (shape {arr.shape}); choose a column with --column I")
+    if arr.ndim > 2:
+        raise InputError(f"{what} is {arr.ndim}-D (shape {arr.shape}); {too_many}")
+    return arr, label
+
+
 def read_npy(path, column=None, dt=None, *, multi: bool = False) -> Series:
     """Read a ``.npy`` array: 1-D, or 2-D (time, column) with ``column`` a 0-based index."""
     path = _check_file(path)
@@ -243,24 +268,8 @@ def read_npy(path, column=None, dt=None, *, multi: bool = False) -> Series:
         raise InputError(f"cannot read {path} as a .npy array: {str(err).splitlines()[0]}") from None
     if not np.issubdtype(arr.dtype, np.number) and arr.dtype != np.bool_:
         raise InputError(f"{path.name} holds {arr.dtype} values, not numbers; save a numeric array")
-    label = [path.name]
-    if column is not None:
-        if arr.ndim != 2:
-            raise InputError(f"{path.name} is {arr.ndim}-D (shape {arr.shape}); --column needs a 2-D (time, column) "
-                             "array")
-        cols = _pick_columns(str(column), [], arr.shape[1], path)
-        arr = arr[:, cols]
-        label = [str(c) for c in cols]
-        if len(cols) == 1 and not multi:
-            arr = arr[:, 0]
-    elif arr.ndim == 2 and not multi:
-        if arr.shape[1] == 1:
-            arr = arr[:, 0]
-        else:
-            raise InputError(f"{path.name} is 2-D (shape {arr.shape}); choose a column with --column I")
-    if arr.ndim > 2:
-        raise InputError(f"{path.name} is {arr.ndim}-D (shape {arr.shape}); give a 1-D series or a 2-D "
-                         "(time, column) array")
+    arr, label = _select_columns(arr, column, multi, path, path.name, "array", str,
+                                 "give a 1-D series or a 2-D (time, column) array")
     given = _given_dt(dt)
     src = "--dt" if given is not None else "none (exponents per sample)"
     return Series(data=np.asarray(arr, dtype=float), dt=given, dt_source=src,
@@ -345,23 +354,8 @@ def read_hdf5(path, dataset=None, column=None, dt=None, *, multi: bool = False) 
     with _open_h5(path) as f:
         ds = _h5_dataset(f, path, dataset)
         arr = np.asarray(ds[()], dtype=float)
-        label = [ds.name]
-        if column is not None:
-            if arr.ndim != 2:
-                raise InputError(f"dataset {ds.name} is {arr.ndim}-D (shape {arr.shape}); --column needs a 2-D "
-                                 "(time, column) dataset")
-            cols = _pick_columns(str(column), [], arr.shape[1], path)
-            arr = arr[:, cols]
-            label = [f"{ds.name}[:, {c}]" for c in cols]
-            if len(cols) == 1 and not multi:
-                arr = arr[:, 0]
-        elif arr.ndim == 2 and not multi:
-            if arr.shape[1] == 1:
-                arr = arr[:, 0]
-            else:
-                raise InputError(f"dataset {ds.name} is 2-D (shape {arr.shape}); choose a column with --column I")
-        if arr.ndim > 2:
-            raise InputError(f"dataset {ds.name} is {arr.ndim}-D (shape {arr.shape}); give a 1-D or 2-D dataset")
+        arr, label = _select_columns(arr, column, multi, path, f"dataset {ds.name}", "dataset",
+                                     lambda c: f"{ds.name}[:, {c}]", "give a 1-D or 2-D dataset")
         dt_v, dt_src = _h5_dt(f, ds, dt, arr.shape[0] if arr.ndim else 0)
         attrs = {k: _plain(v) for k, v in f.attrs.items()}
     return Series(data=arr, dt=dt_v, dt_source=dt_src, source=f"{path}:{', '.join(label)}", names=label, attrs=attrs)

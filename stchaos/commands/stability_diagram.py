@@ -1,9 +1,6 @@
 """``stchaos stability-diagram SCENE --vary ... --vary ... --q Q``: phase classes over two parameters."""
 
 import json
-import math
-
-import numpy as np
 
 from ..errors import InputError
 from .common import finite_float, parse_set
@@ -30,28 +27,6 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def parse_vary(text: str) -> tuple[str, np.ndarray]:
-    """``"NAME=START:STOP:STEP"`` -> (name, values from START to STOP inclusive)."""
-    name, sep, spec = str(text).partition("=")
-    parts = spec.split(":")
-    if not sep or not name.strip() or len(parts) != 3:
-        raise InputError(f"--vary takes NAME=START:STOP:STEP, got {text!r}")
-    try:
-        start, stop, step = (float(p) for p in parts)
-    except ValueError:
-        raise InputError(f"--vary takes numbers in NAME=START:STOP:STEP, got {text!r}") from None
-    if not all(math.isfinite(x) for x in (start, stop, step)):
-        raise InputError(f"--vary {name.strip()}: START, STOP and STEP must be finite, got {spec}")
-    if step <= 0:
-        raise InputError(f"--vary {name.strip()}: STEP must be positive, got {step:g}")
-    if stop < start:
-        raise InputError(f"--vary {name.strip()}: STOP must be at least START, got {spec}")
-    count = int(math.floor((stop - start) / step + 1e-9)) + 1
-    if count > 4000:
-        raise InputError(f"--vary {name.strip()}: {count} values is too many (at most 4000); use a larger STEP")
-    return name.strip(), start + step * np.arange(count)
-
-
 def print_result(dia) -> None:
     from ..linear_stability import PHASE_CLASSES
 
@@ -71,7 +46,9 @@ def run(args) -> int:
 
     if len(args.vary) != 2:
         raise InputError(f"give --vary exactly twice (two parameters), got {len(args.vary)}")
-    (xn, xv), (yn, yv) = (parse_vary(v) for v in args.vary)
+    from ..bifurcation import parse_range
+
+    (xn, xv), (yn, yv) = (parse_range(v) for v in args.vary)
     if args.q <= 0:
         raise InputError(f"--q must be positive, got {args.q:g}")
     if args.angle_threshold <= 0:
