@@ -1,10 +1,15 @@
-"""Periodic (cyclic) banded linear systems, as jitted kernels.
+"""Periodic (cyclic) and mirror-reflected banded linear systems, as jitted kernels.
 
 Solves ``M x = b`` where ``M = diag(d) + a * C`` and ``C`` is the circulant
 matrix of a stencil of half-width ``w`` on ``n`` periodic points: the
 Helmholtz problem ``(1 - d2x) sigma = sigma0`` and implicit diffusion with a
 state-dependent local rate both have this form. Such matrices are symmetric
 positive definite here, so LU without pivoting is stable.
+
+For no-flux boundaries the stencil is applied to the even mirror extension
+of the cells (``x[-1 - j] = x[j]``, ``x[n + j] = x[n - 1 - j]``):
+:func:`reflected_banded_factor_masked` folds the stencil onto the ``n``
+cells, which keeps the matrix banded (no corners, no Woodbury step).
 
 Method: ``M = T + S K S^T``, where ``T`` is ``M`` without its periodic
 corners (banded, factored by banded LU) and the corners form a rank-``2w``
@@ -73,13 +78,7 @@ def cyclic_banded_factor_masked(d, a, stencil, keep):
         lu[i, w] += d[i]
         if masked and keep[i] == 0.0:
             lu[i, w] = 1.0
-    for col in range(n):
-        piv = lu[col, w]
-        for i in range(col + 1, min(col + w + 1, n)):
-            factor = lu[i, w + col - i] / piv
-            lu[i, w + col - i] = factor
-            for j in range(col + 1, min(col + w + 1, n)):
-                lu[i, w + j - i] -= factor * lu[col, w + j - col]
+    banded_factor_in_place(lu)
     m = 2 * w
     z = np.zeros((n, m))
     K = np.zeros((m, m))
@@ -113,6 +112,56 @@ def cyclic_banded_factor_masked(d, a, stencil, keep):
     else:  # a blown-up state: propagate non-finite numbers for the caller to detect, never raise here
         ck = K * math.nan if m > 0 else K
     return lu, z, ck
+
+
+@kernel
+def reflect_index(j, n):
+    """Cell of the even mirror extension: ``-1 - j`` left of 0, ``2n - 1 - j`` right of ``n - 1``."""
+    if j < 0:
+        return -1 - j
+    if j >= n:
+        return 2 * n - 1 - j
+    return j
+
+
+@kernel
+def reflected_banded_factor_masked(d, a, stencil, keep):
+    """Factor ``M = diag(d) + a * R``, ``R`` the stencil on the mirror-extended cells.
+
+    ``(R x)_i = sum_o stencil[w + o] x[reflect(i + o)]`` (see
+    :func:`reflect_index`; needs ``n >= w``). ``keep`` as in
+    :func:`cyclic_banded_factor_masked`. Returns factors in the layout of
+    :func:`cyclic_banded_factor_masked` with an empty corner correction, so
+    :func:`cyclic_banded_solve` solves with them.
+    """
+    n = d.size
+    w = (stencil.size - 1) // 2
+    lu = np.zeros((n, 2 * w + 1))
+    masked = keep.size > 0
+    for i in range(n):
+        for o in range(-w, w + 1):
+            j = reflect_index(i + o, n)
+            if not (masked and (keep[i] == 0.0 or keep[j] == 0.0)):
+                lu[i, w + j - i] += a * stencil[w + o]
+        lu[i, w] += d[i]
+        if masked and keep[i] == 0.0:
+            lu[i, w] = 1.0
+    banded_factor_in_place(lu)
+    return lu, np.zeros((n, 0)), np.zeros((0, 0))
+
+
+@kernel
+def banded_factor_in_place(lu):
+    """LU without pivoting of a banded matrix (row i, column ``w + j - i``), in place."""
+    n, width = lu.shape
+    w = (width - 1) // 2
+    for col in range(n):
+        piv = lu[col, w]
+        for i in range(col + 1, min(col + w + 1, n)):
+            factor = lu[i, w + col - i] / piv
+            lu[i, w + col - i] = factor
+            for j in range(col + 1, min(col + w + 1, n)):
+                lu[i, w + j - i] -= factor * lu[col, w + j - col]
 
 
 @kernel

@@ -13,6 +13,17 @@ cache hits. Pickling by reference does not see edits to the kernel's source,
 so every factory also captures a :func:`source_fingerprint` of the kernels'
 files: editing a kernel changes the key and forces a recompile.
 
+Why closures get unique names: numba names a compiled function after its
+``__qualname__`` and a per-process counter. Two closures from one factory
+(two effect variants of the elastomer kernels, or a stepper loop built for
+two systems) have the same qualname, and when each was compiled (and cached)
+in a different process they can also get the same counter: loaded from the
+disk cache into one process, the second then silently runs the first one's
+machine code. :func:`kernel` and :func:`compile_closure` therefore append a
+digest of a closure's captured values (flags, numbers, the names of the
+kernels it calls, arrays by content) to its qualname, so closures that
+differ in what they compile to never share a name.
+
 No ``fastmath`` flags: a blow-up must surface as a non-finite number that the
 callers detect, not be optimised away (``nnan``/``ninf``).
 """
@@ -25,24 +36,55 @@ import inspect
 import types
 
 import numba
+import numpy as np
 from numba.extending import register_jitable
 
 #: numba options shared by every compiled kernel in stchaos.
 JIT_OPTIONS = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
 
 
+def _captured(value) -> str:
+    """What a captured value contributes to the compiled code, as text."""
+    target = getattr(value, "py_func", value)
+    if isinstance(target, types.FunctionType):
+        return f"{target.__module__}.{target.__qualname__}"
+    if isinstance(value, np.ndarray):
+        return f"array{value.dtype}{value.shape}:{hashlib.sha256(np.ascontiguousarray(value).tobytes()).hexdigest()}"
+    return f"{type(value).__name__}:{value!r}"
+
+
+def unique_name(fn):
+    """Append a digest of the values a closure captures to its ``__qualname__`` (see the module notes).
+
+    Functions without captured variables are returned unchanged. Cells still
+    empty when ``fn`` is decorated (a function defined later in the factory)
+    are skipped: they are filled by the factory, not chosen by its arguments.
+    """
+    if not fn.__closure__:
+        return fn
+    parts = []
+    for name, cell in zip(fn.__code__.co_freevars, fn.__closure__):
+        try:
+            parts.append(f"{name}={_captured(cell.cell_contents)}")
+        except ValueError:  # empty cell
+            continue
+    fn.__qualname__ = f"{fn.__qualname__}_{hashlib.sha256('|'.join(parts).encode()).hexdigest()[:12]}"
+    return fn
+
+
 def kernel(fn):
     """Mark ``fn`` as a kernel that jitted factories may call (and inline).
 
     The function remains an ordinary Python function, so it can also be
-    called on NumPy arrays directly (slowly) for debugging.
+    called on NumPy arrays directly (slowly) for debugging. A closure gets a
+    unique name (:func:`unique_name`).
     """
-    return register_jitable(fn)
+    return register_jitable(unique_name(fn))
 
 
 def compile_closure(fn):
-    """Compile a factory's closure with the project's numba options."""
-    return numba.njit(**JIT_OPTIONS)(fn)
+    """Compile a factory's closure with the project's numba options, under a unique name."""
+    return numba.njit(**JIT_OPTIONS)(unique_name(fn))
 
 
 def jit(fn):

@@ -31,11 +31,13 @@ finite-difference kernels of :mod:`stchaos.systems.elastomer`):
 * ``strain_unbinding`` off: ``alpha = 0`` (the unbinding rate is ``k``).
 
 The discrete relation (the scene's grid) is the same matrix at the allowed
-wavenumbers ``q_m = 2 pi m / L``, ``m = 0 .. n // 2``, with every ``q^2``
+wavenumbers ``q_m = 2 pi m / L``, ``m = 0 .. n // 2`` (no-flux: ``q_m = pi m / L``,
+``m = 0 .. n - 1``), with every ``q^2``
 (in h and in ``D q^2``) replaced by the symbol of the discrete ``-Div Grad``
 (:func:`~stchaos.systems.elastomer.laplacian_symbol`): the tangent operator
 of the discretised model at the homogeneous state has exactly these
-eigenvalues (twice each, once for m = 0 and the Nyquist mode).
+eigenvalues (periodic: twice each, once for m = 0 and the Nyquist mode;
+no-flux: once each).
 
 Phase classes (the source paper's classification of the homogeneous state)
 --------------------------------------------------------------------------
@@ -358,7 +360,9 @@ def continuum_dispersion(values: dict, q) -> Dispersion:
 
 
 def discrete_dispersion(values: dict) -> Dispersion:
-    """M(q) on the scene's periodic grid: the modes ``q_m = 2 pi m / L``, q^2 -> the discrete symbol.
+    """M(q) on the scene's grid, q^2 -> the discrete symbol: periodic modes ``q_m = 2 pi m / L``
+    (``m = 0 .. n // 2``), or for ``bc = "no-flux"`` the cosine modes ``q_m = pi m / L`` (``m = 0 .. n - 1``,
+    the even modes of the mirror-doubled grid, once each).
 
     Parameters
     ----------
@@ -374,10 +378,16 @@ def discrete_dispersion(values: dict) -> Dispersion:
     from .systems.elastomer import laplacian_symbol
 
     n, length = int(values["n"]), float(values["length"])
-    m = np.arange(n // 2 + 1)
-    q = 2.0 * np.pi * m / length
-    q2 = laplacian_symbol(n, length / n, int(values["order"]))
-    mult = np.where((m == 0) | ((n % 2 == 0) & (m == n // 2)), 1, 2)
+    if values.get("bc", "periodic") == "no-flux":
+        m = np.arange(n)
+        q = np.pi * m / length
+        q2 = laplacian_symbol(2 * n, length / n, int(values["order"]))[:n]
+        mult = np.ones(n, dtype=int)
+    else:
+        m = np.arange(n // 2 + 1)
+        q = 2.0 * np.pi * m / length
+        q2 = laplacian_symbol(n, length / n, int(values["order"]))
+        mult = np.where((m == 0) | ((n % 2 == 0) & (m == n // 2)), 1, 2)
     return _dispersion(values, "discrete", q, q2, m=m, multiplicity=mult)
 
 

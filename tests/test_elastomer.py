@@ -38,15 +38,17 @@ def _state(system, rng):
     return np.concatenate([eps - eps.mean(), rho])
 
 
+@pytest.mark.parametrize("bc", ["periodic", "no-flux"])
 @pytest.mark.parametrize("order", [2, 4])
-def test_every_effect_combination_rhs_and_exact_tangent(order, rng):
-    """All 2^7 effect combinations: kernels (as plain Python) against the dense NumPy
-    reference, and the IMEX tangent step against a central difference of the state step."""
+def test_every_effect_combination_rhs_and_exact_tangent(order, bc, rng):
+    """All 2^7 effect combinations, both boundary conditions: kernels (as plain Python) against
+    the dense NumPy reference (for no-flux built independently, from the mirror-doubled periodic
+    grid), and the IMEX tangent step against a central difference of the state step."""
     n = 8 if order == 2 else 16
     worst = 0.0
     for combo in COMBOS:
         flags = dict(zip(EFFECTS, combo))
-        system = get_system("elastomer", dict(n=n, order=order, length=6.0, **flags))
+        system = get_system("elastomer", dict(n=n, order=order, length=6.0, bc=bc, **flags))
         kern = system.kernels
         y = _state(system, rng)
         out = np.empty(y.size)
@@ -90,8 +92,11 @@ def test_effect_off_equals_zero_coefficient(effect, coefficients, rng):
     assert np.max(np.abs(a - y0)) > 1e-3  # it moved
 
 
-def test_strain_integral_conserved_to_round_off(rng):
-    system = get_system("elastomer", {"n": 64, "length": 30.0})
+@pytest.mark.parametrize("bc", ["periodic", "no-flux"])
+def test_strain_integral_conserved_to_round_off(bc, rng):
+    # L = 10 at n = 64 (dx 0.16, as fine as the scenes): on L = 30 at n = 64 (dx 0.47) the kymchaos
+    # parameters run into a grid-scale compression (eps down to -700 by t = 40) for some seeds, either bc
+    system = get_system("elastomer", {"n": 64, "length": 10.0, "bc": bc})
     y = system.initial_state(rng)
     start = y[:64].sum()
     stepper = make_stepper("imex", system.kernels, 2e-3)
@@ -101,8 +106,9 @@ def test_strain_integral_conserved_to_round_off(rng):
     assert np.max(np.abs(y[:64])) > 0.5  # far from the homogeneous state
 
 
-def test_myosin_integral_conserved_without_turnover(rng):
-    system = get_system("elastomer", {"n": 32, "length": 10.0, "turnover": False})
+@pytest.mark.parametrize("bc", ["periodic", "no-flux"])
+def test_myosin_integral_conserved_without_turnover(bc, rng):
+    system = get_system("elastomer", {"n": 32, "length": 10.0, "turnover": False, "bc": bc})
     y = _state(system, rng)
     total = y[32:].sum()
     stepper = make_stepper("imex", system.kernels, 2e-3)
@@ -129,6 +135,8 @@ def _tangent_matrix(system, y):
     {"zeta1": 4.25, "alpha": 3.0, "order": 2},
     {"zeta1": 17.0, "alpha": -2.32, "order": 2},
     {"zeta1": 4.25, "alpha": 3.0, "order": 4},
+    {"zeta1": 4.25, "alpha": 3.0, "order": 2, "bc": "no-flux"},  # cosine modes q = pi m / L
+    {"zeta1": 17.0, "alpha": -2.32, "order": 4, "bc": "no-flux"},
 ])
 def test_homogeneous_state_eigenvalues_match_discrete_dispersion(over):
     system = get_system("elastomer", {"n": 32, "length": 10.0, **over})
@@ -151,29 +159,38 @@ def test_stable_homogeneous_state_spectrum_is_real_parts_of_dispersion():
     np.testing.assert_allclose(res.exponents, exact, atol=0.01)
 
 
-def _smooth_state(n, length):
+def _smooth_state(n, length, bc):
     x = (np.arange(n) + 0.5) * length / n
-    eps = 0.3 * np.sin(2 * np.pi * x / length) + 0.1 * np.cos(4 * np.pi * x / length)
-    rho = 5.0 + 0.5 * np.cos(2 * np.pi * x / length)
+    if bc == "no-flux":  # smooth with its even mirror image: cosines of the wall-to-wall length
+        eps = 0.3 * np.cos(np.pi * x / length) + 0.1 * np.cos(2 * np.pi * x / length)
+        rho = 5.0 + 0.5 * np.cos(3 * np.pi * x / length)
+    else:
+        eps = 0.3 * np.sin(2 * np.pi * x / length) + 0.1 * np.cos(4 * np.pi * x / length)
+        rho = 5.0 + 0.5 * np.cos(2 * np.pi * x / length)
     return np.concatenate([eps, rho]), x
 
 
-def _low_modes(y, x, n, length, modes=4):
-    """Continuous Fourier coefficients of both fields from the cell values."""
+def _low_modes(y, x, n, length, bc, modes=4):
+    """Continuous Fourier (no-flux: cosine) coefficients of both fields from the cell values."""
     m = np.arange(modes)[:, None]
-    phase = np.exp(-2j * np.pi * m * x[None, :] / length)
+    if bc == "no-flux":
+        phase = np.cos(np.pi * m * x[None, :] / length)
+    else:
+        phase = np.exp(-2j * np.pi * m * x[None, :] / length)
     return np.concatenate([(phase * y[:n]).mean(axis=1), (phase * y[n:]).mean(axis=1)])
 
 
-@pytest.mark.parametrize("order,grids", [(2, (16, 32, 64)), (4, (16, 32, 64))])
-def test_grid_convergence_order(order, grids):
+@pytest.mark.parametrize("order,grids,bc", [(2, (16, 32, 64), "periodic"), (4, (16, 32, 64), "periodic"),
+                                            (2, (16, 32, 64), "no-flux"), (4, (16, 32, 64), "no-flux")])
+def test_grid_convergence_order(order, grids, bc):
+    """On a smooth short run the state converges at the stencils' order (no-flux: up to the walls too)."""
     length, t_end, dt = 10.0, 0.5, 2.5e-4
     coeffs = {}
     for n in grids + (256,):
-        system = get_system("elastomer", {"n": n, "length": length, "order": order})
-        y, x = _smooth_state(n, length)
+        system = get_system("elastomer", {"n": n, "length": length, "order": order, "bc": bc})
+        y, x = _smooth_state(n, length, bc)
         assert make_stepper("imex", system.kernels, dt).advance(y, int(round(t_end / dt))) == int(round(t_end / dt))
-        coeffs[n] = _low_modes(y, x, n, length)
+        coeffs[n] = _low_modes(y, x, n, length, bc)
     errors = [np.max(np.abs(coeffs[n] - coeffs[256])) for n in grids]
     observed = [np.log2(errors[i] / errors[i + 1]) for i in range(len(errors) - 1)]
     assert all(abs(o - order) < 0.35 for o in observed), (errors, observed)

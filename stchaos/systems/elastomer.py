@@ -1,8 +1,8 @@
 """The renewable active elastomer (../shared/MODEL.md), finite differences in flux form.
 
 State: the strain ``eps`` and the bound-myosin density ``rho`` on ``n``
-periodic cells of width ``dx = length / n``, stored one field after the
-other. Fluxes live on the faces between cells:
+cells of width ``dx = length / n``, stored one field after the other.
+Fluxes live on the faces between cells:
 
     sigma0 = (B - c^2) eps + zeta1 rho chi(eps) / (1 + zeta2 rho)      (cells)
     (1 - G) sigma = sigma0,   G = Div Grad                               (viscosity)
@@ -17,6 +17,16 @@ cell update is a difference of face fluxes, so the sums of eps (and of rho
 without turnover) are conserved to round-off, and the linearisation about the
 homogeneous state has exactly MODEL.md's M(q) with q^2 replaced by the
 symbol of ``-G`` (``(2 - 2 cos(q dx)) / dx^2`` at second order).
+
+Boundary conditions: ``periodic``, or ``no-flux``: no myosin flux through
+the walls and a clamped mesh (``u = 0`` at both walls, so ``v = 0`` there and
+the integral of eps, ``u(L) - u(0)``, stays zero). The equations are
+invariant under the reflection ``x -> -x`` (eps, rho even, v odd), so the
+no-flux problem is the periodic problem on the mirror-doubled domain
+restricted to even fields: the stencils read cells through the even mirror
+(``cell[-1 - j] = cell[j]``) and faces through the odd mirror (walls zero),
+which keeps every stencil's order up to the walls, the flux form (sums
+conserved), and gives cosine modes ``q = pi m / L`` at the homogeneous state.
 
 Effects switched off are removed at build time (the kernels are compiled
 for the chosen effects only): see :data:`EFFECTS`.
@@ -40,7 +50,8 @@ import math
 
 import numpy as np
 
-from solvers.banded import cyclic_banded_factor, cyclic_banded_factor_masked, cyclic_banded_solve
+from solvers.banded import (cyclic_banded_factor_masked, cyclic_banded_solve, reflect_index,
+                            reflected_banded_factor_masked)
 from solvers.jit import kernel
 from solvers.system import Kernels
 
@@ -58,6 +69,8 @@ EFFECTS = {
 }
 
 MODEL_PARAMS = ("B", "zeta1", "zeta2", "c", "chi0", "chi1", "chi2", "chi3", "D", "k", "alpha")
+#: boundary conditions: name -> whether the stencils read through mirror images
+BOUNDARY_CONDITIONS = {"periodic": False, "no-flux": True}
 # parameter-vector layout: the model parameters, then the grid data (see _grid_data)
 _NM = len(MODEL_PARAMS)
 
@@ -90,44 +103,113 @@ def laplacian_symbol(n: int, dx: float, order: int) -> np.ndarray:
     return -np.real(sum(g[w + o] * np.exp(1j * o * theta) for o in range(-w, w + 1)))
 
 
+@kernel
+def cell_index(j, n, reflect):
+    """Cell read by a stencil at cell offset ``j``: periodic wrap, or the even mirror image."""
+    if reflect:
+        return reflect_index(j, n)
+    return j % n
+
+
+@kernel
+def face_index(f, n, reflect):
+    """(slot, sign) of face ``f`` (face f lies between cells f and f + 1).
+
+    Periodic: slot ``f mod n``, sign 1. No-flux: the walls are faces -1 and
+    n - 1 (sign 0: nothing flows through them); beyond them the odd mirror
+    images, ``F[-2 - f] = -F[f]`` and ``F[2n - 2 - f] = -F[f]``.
+    """
+    if reflect:
+        if f == -1 or f == n - 1:
+            return 0, 0.0
+        if f < -1:
+            return -2 - f, -1.0
+        if f > n - 1:
+            return 2 * n - 2 - f, -1.0
+        return f, 1.0
+    return f % n, 1.0
+
+
+def _stencil_matrices(n, mlo, grad, interp, g, reflect):
+    """Dense Grad, I (cells -> faces), Div (faces -> cells) and G (the stencil) through the kernels' index maps."""
+    Gr, In, Dv, G = (np.zeros((n, n)) for _ in range(4))
+    wg = (g.size - 1) // 2
+    for f in range(n):
+        for m in range(grad.size):
+            c = cell_index(f + mlo + m, n, reflect)
+            Gr[f, c] += grad[m]
+            In[f, c] += interp[m]
+            slot, sign = face_index(f - mlo - m, n, reflect)  # the faces Div reads at cell f
+            Dv[f, slot] -= sign * grad[m]
+        for o in range(-wg, wg + 1):
+            G[f, cell_index(f + o, n, reflect)] += g[wg + o]
+    return Gr, In, Dv, G
+
+
 def _grid_data(v) -> np.ndarray:
-    """[dx, mlo, ms, grad (ms), interp (ms), wg, g (2wg+1), c_gh, gh (ms)] for the kernels."""
+    """[dx, mlo, ms, n, grad (ms), interp (ms), wg, g (2wg+1), trG, dgh (n), ca (n ms), cg (n ms)].
+
+    The last four are for the exact divergence: the trace of the stencil G,
+    the diagonal of Div Grad H (H = (1 - G)^{-1}, H = 1 without viscosity),
+    and per cell i and stencil entry m the sign-carrying entries of I and of
+    Grad H at (face read by Div, cell i).
+    """
     n, dx, order = v["n"], v["length"] / v["n"], v["order"]
+    reflect = BOUNDARY_CONDITIONS[v["bc"]]
     mlo, grad, interp = staggered_weights(order, dx)
     g = laplacian_weights(grad)
     wg = (g.size - 1) // 2
-    # Grad H with H = (1 - G)^{-1} (H = 1 without viscosity), for the exact divergence
-    hsym = 1.0 / (1.0 + laplacian_symbol(n, dx, order)) if v["viscosity"] else np.ones(n // 2 + 1)
-    # diag of G H (circulant): mean of its symbol over all n modes
-    gh_sym = -laplacian_symbol(n, dx, order) * hsym
-    c_gh = np.fft.irfft(gh_sym, n=n)[0]
-    # column 0 of H, then (Grad H)[f, i] = gh[(i - f) mod n]
-    hcol = np.fft.irfft(hsym, n=n)
-    ghrow = np.zeros(n)  # ghrow[o] = (Grad H)[0, o]
-    for m in range(grad.size):
-        ghrow += grad[m] * np.roll(hcol, (mlo + m))
-    gh_needed = np.array([ghrow[(mlo + m) % n] for m in range(grad.size)])
-    return np.concatenate([[dx, mlo, grad.size], grad, interp, [wg], g, [c_gh], gh_needed])
+    Gr, In, Dv, G = _stencil_matrices(n, mlo, grad, interp, g, reflect)
+    GH = Gr @ np.linalg.inv(np.eye(n) - G) if v["viscosity"] else Gr
+    dgh = np.einsum("if,fi->i", Dv, GH)
+    ca = np.zeros((n, grad.size))
+    cg = np.zeros((n, grad.size))
+    for i in range(n):
+        for m in range(grad.size):
+            slot, sign = face_index(i - mlo - m, n, reflect)
+            ca[i, m] = sign * In[slot, i]
+            cg[i, m] = sign * GH[slot, i]
+    return np.concatenate([[dx, mlo, grad.size, n], grad, interp, [wg], g, [np.trace(G)], dgh,
+                           ca.ravel(), cg.ravel()])
 
 
 # ---------------------------------------------------------------------------
 # kernels (built per effect combination)
 @functools.lru_cache(maxsize=None)
-def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, turnover, strain_unbinding):
-    """Kernels of the elastomer for one combination of effects (flags fixed at compile time)."""
+def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffusion, turnover, strain_unbinding):
+    """Kernels of the elastomer for one boundary condition (``reflect``: no-flux) and one
+    combination of effects (flags fixed at compile time)."""
 
     @kernel
     def layout(p):
         base = _NM
         mlo = int(p[base + 1])
         ms = int(p[base + 2])
-        grad = p[base + 3: base + 3 + ms]
-        interp = p[base + 3 + ms: base + 3 + 2 * ms]
-        wg = int(p[base + 3 + 2 * ms])
-        g = p[base + 4 + 2 * ms: base + 5 + 2 * ms + 2 * wg]
-        c_gh = p[base + 5 + 2 * ms + 2 * wg]
-        gh = p[base + 6 + 2 * ms + 2 * wg: base + 6 + 3 * ms + 2 * wg]
-        return mlo, grad, interp, g, c_gh, gh
+        n = int(p[base + 3])
+        b = base + 4
+        grad = p[b: b + ms]
+        interp = p[b + ms: b + 2 * ms]
+        wg = int(p[b + 2 * ms])
+        b += 2 * ms + 1
+        g = p[b: b + 2 * wg + 1]
+        b += 2 * wg + 1
+        trg = p[b]
+        dgh = p[b + 1: b + 1 + n]
+        b += 1 + n
+        ca = p[b: b + n * ms]
+        cg = p[b + n * ms: b + 2 * n * ms]
+        return mlo, grad, interp, g, trg, dgh, ca, cg
+
+    @kernel
+    def cell(j, n):
+        return cell_index(j, n, reflect)
+
+    @kernel
+    def factor(d, a, stencil, keep):
+        """Banded factors of diag(d) + a * stencil, on the periodic or mirrored cells."""
+        if reflect:
+            return reflected_banded_factor_masked(d, a, stencil, keep)
+        return cyclic_banded_factor_masked(d, a, stencil, keep)
 
     @kernel
     def chi(e, p):
@@ -172,8 +254,8 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
     def total_stress(S, p):
         """sigma from sigma0, in place, for each column of S (n, k): (1 - G) sigma = sigma0."""
         if viscosity:
-            mlo, grad, interp, g, c_gh, gh = layout(p)
-            lu, z, ck = cyclic_banded_factor(np.ones(S.shape[0]), -1.0, g)
+            g = layout(p)[3]
+            lu, z, ck = factor(np.ones(S.shape[0]), -1.0, g, np.zeros(0))
             cyclic_banded_solve(lu, z, ck, S)
 
     @kernel
@@ -182,21 +264,24 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
         n, k = X.shape
         for f in range(n):
             for j in range(k):
-                s = 0.0
-                for m in range(w.size):
-                    s += w[m] * X[(f + mlo + m) % n, j]
-                out[f, j] = s
+                out[f, j] = 0.0
+            for m in range(w.size):
+                c = cell(f + mlo + m, n)
+                wm = w[m]
+                for j in range(k):
+                    out[f, j] += wm * X[c, j]
 
     @kernel
     def div_add(F, mlo, grad, scale, out, col0):
         """out[i, col0 + j] += scale * Div F = -scale * sum_m grad_m F[i - mlo - m, j]."""
         n, k = F.shape
         for i in range(n):
-            for j in range(k):
-                s = 0.0
-                for m in range(grad.size):
-                    s += grad[m] * F[(i - mlo - m) % n, j]
-                out[i, col0 + j] -= scale * s
+            for m in range(grad.size):
+                f, sign = face_index(i - mlo - m, n, reflect)
+                if sign != 0.0:
+                    gm = scale * sign * grad[m]
+                    for j in range(k):
+                        out[i, col0 + j] -= gm * F[f, j]
 
     @kernel
     def kappa(e, p):
@@ -207,7 +292,7 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
     @kernel
     def explicit(y, p, out):
         n, eps, rho, s0, de, dr = stress_terms(y, p)
-        mlo, grad, interp, g, c_gh, gh = layout(p)
+        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
         total_stress(s0, p)
         v = np.empty((n, 1))
         to_faces(s0, mlo, grad, v)
@@ -228,7 +313,7 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
     def explicit_tangent(y, p, V, out):
         n, eps, rho, s0, de, dr = stress_terms(y, p)
         k = V.shape[1]
-        mlo, grad, interp, g, c_gh, gh = layout(p)
+        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
         dS = np.empty((n, k))
         for i in range(n):
             for j in range(k):
@@ -261,14 +346,14 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
     @kernel
     def implicit(y, p, out):
         n = y.size // 2
-        mlo, grad, interp, g, c_gh, gh = layout(p)
+        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
         wg = (g.size - 1) // 2
         for i in range(n):
             out[i] = 0.0
             s = 0.0
             if diffusion:
                 for o in range(-wg, wg + 1):
-                    s += g[wg + o] * y[n + (i + o) % n]
+                    s += g[wg + o] * y[n + cell(i + o, n)]
                 s *= p[8]
             if turnover:
                 s -= kappa(y[i], p) * y[n + i]
@@ -278,7 +363,7 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
     def implicit_tangent(y, p, V, out):
         n = y.size // 2
         k = V.shape[1]
-        mlo, grad, interp, g, c_gh, gh = layout(p)
+        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
         wg = (g.size - 1) // 2
         for i in range(n):
             kap = kappa(y[i], p)
@@ -287,7 +372,7 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
                 s = 0.0
                 if diffusion:
                     for o in range(-wg, wg + 1):
-                        s += g[wg + o] * V[n + (i + o) % n, j]
+                        s += g[wg + o] * V[n + cell(i + o, n), j]
                     s *= p[8]
                 if turnover:
                     s -= kap * V[n + i, j]
@@ -300,13 +385,13 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
         """Factors of (1 + hg kappa(eps)) - hg D G, the rho block of each stage solve
         (truncated to the cells where ``keep`` is 1, if ``keep`` is not empty)."""
         n = eps.size
-        mlo, grad, interp, g, c_gh, gh = layout(p)
+        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
         d = np.ones(n)
         if turnover:
             for i in range(n):
                 d[i] += hg * kappa(eps[i], p)
         scale = -hg * p[8] if diffusion else 0.0
-        return cyclic_banded_factor_masked(d, scale, g, keep)
+        return factor(d, scale, g, keep)
 
     @kernel
     def implicit_solve(r, p, hg, out):
@@ -354,25 +439,25 @@ def make_kernels(viscosity, saturation, mesh_feedback, advection, diffusion, tur
 
     @kernel
     def divergence(y, p):
-        """tr J, exactly (see _grid_data for the circulant pieces)."""
+        """tr J, exactly (see _grid_data for the precomputed pieces)."""
         n, eps, rho, s0, de, dr = stress_terms(y, p)
-        mlo, grad, interp, g, c_gh, gh = layout(p)
+        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
         total = 0.0
         for i in range(n):
-            total += c_gh * de[i]
-        wg = (g.size - 1) // 2
+            total += dgh[i] * de[i]
         if advection:
             total_stress(s0, p)
             v = np.empty((n, 1))
             to_faces(s0, mlo, grad, v)
             rf = np.empty((n, 1))
             to_faces(rho.reshape((n, 1)), mlo, interp, rf)
+            ms = grad.size
             for i in range(n):
-                for m in range(grad.size):
-                    f = (i - mlo - m) % n
-                    total += grad[m] * (interp[m] * v[f, 0] + rf[f, 0] * gh[m] * dr[i])
+                for m in range(ms):
+                    f = face_index(i - mlo - m, n, reflect)[0]
+                    total += grad[m] * (ca[i * ms + m] * v[f, 0] + rf[f, 0] * cg[i * ms + m] * dr[i])
         if diffusion:
-            total += n * p[8] * g[wg]
+            total += p[8] * trg
         if turnover:
             for i in range(n):
                 total -= kappa(eps[i], p)
@@ -392,28 +477,41 @@ def parameter_vector(v) -> np.ndarray:
 def _kernels(v):
     from ..errors import InputError
 
-    if v["bc"] != "periodic":
-        raise InputError("boundary condition 'no-flux' is not implemented yet; use bc=periodic")
     wmin = 8 if v["order"] == 2 else 16
     if v["n"] < wmin:
         raise InputError(f"elastomer needs n >= {wmin} at order {v['order']}")
     flags = tuple(bool(v[e]) for e in EFFECTS)
-    kern = make_kernels(*flags)
+    kern = make_kernels(BOUNDARY_CONDITIONS[v["bc"]], *flags)
     return Kernels("flow", 2 * v["n"], params=parameter_vector(v), n_fields_override=2, **kern)
 
 
 # ---------------------------------------------------------------------------
 # NumPy reference: dense operators, written independently of the kernels
-def _operators(v):
-    n, dx = v["n"], v["length"] / v["n"]
-    mlo, grad, interp = staggered_weights(v["order"], dx)
+def _periodic_operators(n, dx, order):
+    mlo, grad, interp = staggered_weights(order, dx)
     Gr = np.zeros((n, n))
     In = np.zeros((n, n))
     for f in range(n):
         for m in range(grad.size):
             Gr[f, (f + mlo + m) % n] += grad[m]
             In[f, (f + mlo + m) % n] += interp[m]
-    Dv = -Gr.T
+    return Gr, In, -Gr.T
+
+
+def _operators(v):
+    n, dx = v["n"], v["length"] / v["n"]
+    if v["bc"] == "periodic":
+        Gr, In, Dv = _periodic_operators(n, dx, v["order"])
+    else:
+        # no-flux: the periodic operators of the mirror-doubled domain (2n cells, face f between cells
+        # f and f + 1), applied to even cell data and odd face data (walls: faces n - 1 and 2n - 1)
+        Gr2, In2, Dv2 = _periodic_operators(2 * n, dx, v["order"])
+        even = np.vstack([np.eye(n), np.eye(n)[::-1]])
+        odd = np.zeros((2 * n, n))
+        for f in range(n - 1):
+            odd[f, f] = 1.0
+            odd[2 * n - 2 - f, f] = -1.0
+        Gr, In, Dv = (Gr2 @ even)[:n], (In2 @ even)[:n], (Dv2 @ odd)[:n]
     Lap = Dv @ Gr
     H = np.linalg.inv(np.eye(n) - Lap) if v["viscosity"] else np.eye(n)
     return Gr, In, Dv, Lap, H
@@ -497,7 +595,7 @@ def _initial(v, rng):
 
 SPEC = SystemSpec(
     name="elastomer",
-    description="renewable active elastomer (strain eps, bound myosin rho), 1D periodic finite differences",
+    description="renewable active elastomer (strain eps, bound myosin rho), 1D finite differences, periodic or no-flux",
     kind="flow",
     params=(
         Param("B", 2.0, "bulk modulus"),
@@ -511,7 +609,8 @@ SPEC = SystemSpec(
         Param("length", 30.0, "domain length", positive=True),
         Param("n", 256, "grid cells", kind=int, minimum=8),
         Param("order", 2, "accuracy order of the stencils", kind=int, choices=(2, 4)),
-        Param("bc", "periodic", "boundary condition", kind=str, choices=("periodic", "no-flux")),
+        Param("bc", "periodic", "boundary condition (no-flux: no myosin flux, clamped mesh u = 0 at the walls)",
+              kind=str, choices=tuple(BOUNDARY_CONDITIONS)),
         Param("noise", 0.01, "amplitude of the initial random perturbation", minimum=0.0),
         *(Param(name, True, f"effect; off: {off}", kind=bool) for name, off in EFFECTS.items()),
     ),
