@@ -25,8 +25,8 @@ from .errors import InputError
 NUMERICS = {"dt": float, "qr_every": int, "t_total": float, "exponents": int, "scheme": str,
             "t_transient": float, "t_align": float}
 #: direction of "finer" for each known knob (+1: larger is finer, -1: smaller is finer)
-FINER = {"dt": -1, "qr_every": -1, "t_total": +1, "exponents": +1, "n": +1, "order": +1, "t_transient": +1,
-         "t_align": +1}
+FINER = {"dt": -1, "qr_every": -1, "qr_time": -1, "t_total": +1, "exponents": +1, "n": +1, "order": +1,
+         "t_transient": +1, "t_align": +1}
 
 
 def parse_knob(text: str) -> tuple[str, list]:
@@ -85,7 +85,7 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
     **numerics
         Base numerics (dt, t_total, ...); knob values override them.
     """
-    from solvers.steppers import make_stepper
+    from solvers.steppers import IntegrationError, make_stepper
 
     from .api import lyapunov_spectrum, resolve_numerics, resolve_target
 
@@ -138,17 +138,30 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
     for name, values in knobs.items():
         for value in values:
             settings = {**base, name: value}
-            res, wall = run(settings, seed)
-            k = min(leading, res.exponents.size)
-            err = float(np.max(np.abs(res.exponents[:k] - ref_lam[:k])))
-            rows.append({"knob": name, "value": value, "error": err, "wall_s": wall,
-                         "exponents": res.exponents[:k].tolist(), "stderr": res.stderr[:k].tolist(),
-                         "below_reference_uncertainty": ref_unc is not None and err <= ref_unc})
+            start = time.perf_counter()
+            try:
+                res, wall = run(settings, seed)
+            except IntegrationError as err:
+                # a setting that cannot be integrated (e.g. an explicit scheme at a stiff step) is a
+                # result of the table, not the end of it: it has no error (null in JSON, never NaN or inf)
+                rows.append({"knob": name, "value": value, "error": None,
+                             "wall_s": time.perf_counter() - start, "exponents": [], "stderr": [],
+                             "below_reference_uncertainty": False, "status": f"failed: {err}"})
+            else:
+                k = min(leading, res.exponents.size)
+                err = float(np.max(np.abs(res.exponents[:k] - ref_lam[:k])))
+                rows.append({"knob": name, "value": value, "error": err, "wall_s": wall,
+                             "exponents": res.exponents[:k].tolist(), "stderr": res.stderr[:k].tolist(),
+                             "below_reference_uncertainty": ref_unc is not None and err <= ref_unc,
+                             "status": "complete"})
             if progress:
                 progress("cost", len(rows), total)
-    front = pareto_front([r["error"] for r in rows], [r["wall_s"] for r in rows])
-    for r, f in zip(rows, front):
-        r["pareto"] = f
+    ok = [i for i, r in enumerate(rows) if r["error"] is not None]
+    front = pareto_front([rows[i]["error"] for i in ok], [rows[i]["wall_s"] for i in ok])
+    for r in rows:
+        r["pareto"] = False
+    for i, f in zip(ok, front):
+        rows[i]["pareto"] = f
     return {"target": target, "base": base, "leading": leading, "reference": ref_info, "rows": rows,
             "digits_note": "an error e gives about -log10(e / |lambda1|) correct digits of lambda1"}
 
@@ -161,14 +174,15 @@ def plot_cost(d: dict, path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    rows = d["rows"]
+    rows = [r for r in d["rows"] if r["error"] is not None]  # failed settings have no error to draw
     for name in dict.fromkeys(r["knob"] for r in rows):
         sel = [r for r in rows if r["knob"] == name]
         ax.loglog([r["wall_s"] for r in sel], [max(r["error"], 1e-16) for r in sel], "o", label=name)
         for r in sel:
             ax.annotate(f"{r['value']}", (r["wall_s"], max(r["error"], 1e-16)), fontsize=6)
     front = sorted((r["wall_s"], max(r["error"], 1e-16)) for r in rows if r["pareto"])
-    ax.plot(*zip(*front), "k-", lw=0.8, label="Pareto front")
+    if front:
+        ax.plot(*zip(*front), "k-", lw=0.8, label="Pareto front")
     unc = d["reference"].get("uncertainty")
     if unc:
         ax.axhline(unc, color="grey", ls=":", label="reference uncertainty")

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from stchaos.cli import main
-from stchaos.cost import accuracy_cost, digits, parse_knob, pareto_front
+from stchaos.cost import accuracy_cost, digits, parse_knob, pareto_front, plot_cost
 
 
 def test_parse_knob():
@@ -56,3 +56,20 @@ def test_cli_auto_reference_json(tmp_path, capsys):
 def test_user_errors(args, fragment, capsys):
     assert main(args) == 2
     assert fragment in capsys.readouterr().err
+
+
+def test_a_setting_that_blows_up_is_a_row_not_the_end(tmp_path):
+    ref = tmp_path / "ref.json"
+    ref.write_text(json.dumps({"exponents": [0.9056]}))  # Sprott (REFERENCES.md)
+    # RK4 at dt 0.5 leaves Lorenz-63's attractor for infinity within a few steps
+    d = accuracy_cost("lorenz63", knobs={"dt": [0.01, 0.5]}, reference=str(ref), t_total=100.0)
+    good, bad = d["rows"]
+    assert good["status"] == "complete" and good["error"] < 0.2 and good["pareto"]
+    assert bad["status"].startswith("failed") and bad["error"] is None and not bad["pareto"]
+    plot_cost(d, tmp_path / "cost.png")
+
+
+def test_qr_time_of_a_scene_has_a_finest_value():
+    from stchaos.cost import _finest
+
+    assert _finest("qr_time", [0.5, 0.1, 0.2]) == 0.1

@@ -48,12 +48,13 @@ def run(args) -> int:
     if args.plot:
         plot_cost(d, args.plot)
     if args.json:
-        print(json.dumps(d))
+        print(json.dumps(d, allow_nan=False))
         return 0
     ref = d["reference"]
     print(f"{d['target']}: reference {ref['kind']}; lambda = {', '.join(f'{v:.6g}' for v in ref['exponents'][:d['leading']])}"
           + (f"; {ref['check']}" if "check" in ref else ""))
     print(f"{'knob':>10s} {'value':>10s} {'error':>11s} {'wall_s':>8s}  pareto")
     for r in d["rows"]:
-        print(f"{r['knob']:>10s} {str(r['value']):>10s} {r['error']:11.3g} {r['wall_s']:8.3f}  {'*' if r['pareto'] else ''}")
+        error = f"{r['error']:11.3g}" if r["error"] is not None else f"{'failed':>11s}"
+        print(f"{r['knob']:>10s} {str(r['value']):>10s} {error} {r['wall_s']:8.3f}  {'*' if r['pareto'] else ''}")
     return 0
