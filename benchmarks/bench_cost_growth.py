@@ -59,24 +59,12 @@ SYSTEMS = {
 }
 
 
-def remap_periodic_cells(values: np.ndarray, n_new: int) -> np.ndarray:
-    """Cell averages on a periodic grid of ``values.size`` cells -> ``n_new`` cells, conservatively.
-
-    The cumulative integral is interpolated linearly at the new cell edges and
-    differenced: sums are kept, and non-negative fields stay non-negative.
-    """
-    n_old = values.size
-    cum = np.concatenate([[0.0], np.cumsum(values)]) / n_old  # integral over [0, x], x in units of L
-    edges = np.linspace(0.0, 1.0, n_new + 1)
-    c = np.interp(edges, np.linspace(0.0, 1.0, n_old + 1), cum)
-    return np.diff(c) * n_new
-
-
 @functools.lru_cache(maxsize=None)
 def build(name: str, n: int):
     """(stepper, state on the attractor or near it) of system ``name`` at ``n`` grid points (cached: copy y)."""
     from solvers.steppers import make_stepper
     from stchaos.api import resolve_target
+    from stchaos.regrid import remap_state
 
     target, base, scheme, dt, transient = SYSTEMS[name]
     system, _, _ = resolve_target(target, {**base, "n": n})
@@ -86,7 +74,7 @@ def build(name: str, n: int):
         s = np.load(KYM_STATE).ravel()
         if s.size % 2 == 0:
             half = s.size // 2
-            y = np.concatenate([remap_periodic_cells(s[:half], n), remap_periodic_cells(s[half:], n)])
+            y = remap_state(s, 2, n)
     if transient:
         stepper.advance(y, transient)
     if not np.all(np.isfinite(y)):

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .regrid import remap_state
 
 #: knobs that are numerics arguments of lyapunov_spectrum (the rest are parameters)
 NUMERICS = {"dt": float, "qr_every": int, "t_total": float, "exponents": int, "scheme": str,
@@ -68,7 +69,7 @@ def _split(settings: dict):
 
 
 def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, reference="auto", leading: int = 1,
-                  seed: int = 0, progress=None, **numerics) -> dict:
+                  seed: int = 0, progress=None, initial_state=None, **numerics) -> dict:
     """Error of the ``leading`` exponents against wall time for each knob setting.
 
     Parameters
@@ -82,6 +83,11 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
         seed); or a JSON file with ``exponents`` (e.g. ``stchaos spectrum --json``).
     leading : int
         How many leading exponents the error covers (max over them).
+    initial_state : array, optional
+        Every run starts from this state (for a scene whose attractor takes a
+        long transient to reach, e.g. ``data_samples/kymchaos_state.npy``);
+        where a setting changes the grid (``n``) each field is remapped
+        conservatively (:func:`stchaos.regrid.remap_state`).
     **numerics
         Base numerics (dt, t_total, ...); knob values override them.
     """
@@ -103,11 +109,22 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
         num = resolve_numerics(system, scheme=n.get("scheme"), dt=n.get("dt"), scene=scene_num)
         make_stepper(num["scheme"], system.kernels, num["dt"]).advance(system.initial_state(np.random.default_rng(0)), 1)
 
+    def start_state(settings):
+        if initial_state is None:
+            return None
+        system = resolve_target(target, _split(settings)[0])[0]
+        y = np.asarray(initial_state, dtype=float).ravel()
+        if y.size == system.dim:
+            return y
+        n_fields = system.kernels.n_fields
+        return remap_state(y, n_fields, system.dim // n_fields)
+
     def run(settings, run_seed):
         warm(settings)
         p, n = _split(settings)
+        y0 = start_state(settings)
         start = time.perf_counter()
-        res = lyapunov_spectrum(target, p, seed=run_seed, **n)
+        res = lyapunov_spectrum(target, p, seed=run_seed, initial_state=y0, **n)
         return res, time.perf_counter() - start
 
     if reference == "auto":

@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 import pytest
 
 from stchaos.cli import main
@@ -73,3 +75,17 @@ def test_qr_time_of_a_scene_has_a_finest_value():
     from stchaos.cost import _finest
 
     assert _finest("qr_time", [0.5, 0.1, 0.2]) == 0.1
+
+
+def test_runs_start_from_a_given_state_remapped_to_each_grid(tmp_path):
+    """--initial: every run starts from the given state; the n knob gets it remapped to its grid."""
+    from stchaos.api import resolve_target
+
+    ref = tmp_path / "ref.json"
+    ref.write_text(json.dumps({"exponents": [0.048]}))  # KS L = 22 (REFERENCES.md)
+    system = resolve_target("ks", {"length": 22.0, "n": 64})[0]
+    y0 = system.initial_state(np.random.default_rng(0))
+    d = accuracy_cost("ks", {"length": 22.0, "n": 64}, knobs={"n": [32, 64]}, reference=str(ref),
+                      initial_state=y0, t_total=20.0, t_transient=0.0, t_align=5.0)
+    assert [r["status"] for r in d["rows"]] == ["complete", "complete"]
+    assert all(np.isfinite(r["exponents"][0]) for r in d["rows"])

@@ -24,6 +24,9 @@ def register(sub):
     p.add_argument("--t-align", type=finite_float, metavar="T")
     p.add_argument("--exponents", type=int)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--initial", metavar="FILE",
+                   help="every run starts from the last frame of a simulation file (or a .npy state), "
+                        "remapped conservatively where a knob changes n")
     p.add_argument("--plot", metavar="FILE.png", help="error against time with the Pareto front")
     p.add_argument("--json", action="store_true")
     p.add_argument("--quiet", action="store_true")
@@ -42,7 +45,8 @@ def run(args) -> int:
         d = accuracy_cost(args.target, parse_set(args.set), knobs=knobs, reference=args.reference,
                           leading=args.leading, seed=args.seed, progress=progress, dt=args.dt,
                           t_total=args.t_total, t_transient=args.t_transient, t_align=args.t_align,
-                          exponents=args.exponents)
+                          exponents=args.exponents,
+                          initial_state=io.last_state(args.initial) if args.initial else None)
     finally:
         progress.close()
     if args.plot:
