@@ -38,16 +38,15 @@ class DomainTrack:
     threshold: float
 
 
-def domains_in_frame(row: np.ndarray, threshold: float = 0.5) -> list[np.ndarray]:
-    """Index arrays of the periodic runs where ``row > threshold * max(row)``."""
-    above = row > threshold * row.max()
-    if above.all() or not above.any():
-        return [np.arange(row.size)] if above.all() else []
-    start = int(np.argmin(above))  # a cell below threshold: start the scan there
-    order = (np.arange(row.size) + start) % row.size
+def periodic_runs(mask: np.ndarray) -> list[np.ndarray]:
+    """Index arrays of the runs of True cells of a periodic 0/1 row (a run may wrap around)."""
+    if mask.all() or not mask.any():
+        return [np.arange(mask.size)] if mask.all() else []
+    start = int(np.argmin(mask))  # a False cell: start the scan there
+    order = (np.arange(mask.size) + start) % mask.size
     runs, current = [], []
     for i in order:
-        if above[i]:
+        if mask[i]:
             current.append(i)
         elif current:
             runs.append(np.array(current))
@@ -55,6 +54,11 @@ def domains_in_frame(row: np.ndarray, threshold: float = 0.5) -> list[np.ndarray
     if current:
         runs.append(np.array(current))
     return runs
+
+
+def domains_in_frame(row: np.ndarray, threshold: float = 0.5) -> list[np.ndarray]:
+    """Index arrays of the periodic runs where ``row > threshold * max(row)``."""
+    return periodic_runs(row > threshold * row.max())
 
 
 def _circular_position(row, cells, length, level):

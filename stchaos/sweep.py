@@ -2,8 +2,11 @@
 
 A sweep varies one or more parameters (or numerics entries such as ``dt`` or
 ``seed``) over a cartesian grid; each point runs
-:func:`stchaos.api.lyapunov_spectrum` (``measure="spectrum"``) or
-:func:`stchaos.simulate.simulate` (``measure="simulate"``) on a worker of a
+:func:`stchaos.api.lyapunov_spectrum` (``measure="spectrum"``),
+:func:`stchaos.simulate.simulate` (``measure="simulate"``) or
+:func:`stchaos.phase_diagram.measure_phase` (``measure="phase"``: the
+classified long-time state, its window stored in the simulation layout with
+the class as the attributes ``phase`` and ``phase_json``) on a worker of a
 dask.distributed cluster: an embedded :class:`distributed.LocalCluster` on
 this machine's cores (worker processes with one thread each, BLAS and numba
 pinned to one thread), or an existing cluster given by its scheduler address.
@@ -33,13 +36,14 @@ from decimal import Decimal, InvalidOperation
 
 from .errors import InputError
 
-#: what a point can compute
-MEASURES = ("spectrum", "simulate")
+#: what a point can compute ("phase": the classified long-time state, :mod:`stchaos.phase_diagram`)
+MEASURES = ("spectrum", "simulate", "phase")
 
 #: numerics options each measure takes (besides the model parameters)
 NUMERICS_OF = {
     "spectrum": ("exponents", "dt", "t_transient", "t_align", "t_total", "qr_every", "seed", "tol", "scheme"),
     "simulate": ("t_total", "save_every", "dt", "scheme", "seed"),
+    "phase": ("t_total", "t_window", "save_every", "dt", "scheme", "seed", "exponents", "t_align", "t_spectrum"),
 }
 _INT_NUMERICS = ("exponents", "qr_every", "seed")
 _STR_NUMERICS = ("scheme",)
@@ -110,6 +114,23 @@ def parse_vary(text: str) -> tuple[str, list]:
     return name, values
 
 
+def parse_varies(texts) -> dict:
+    """``--vary`` options (each ``NAME=...``, :func:`parse_vary`) -> ``{name: values}`` in the given order.
+
+    Raises
+    ------
+    InputError
+        A name given twice (all its values belong in one ``--vary``), or a bad option.
+    """
+    vary = {}
+    for text in texts:
+        name, values = parse_vary(text)
+        if name in vary:
+            raise InputError(f"--vary {name} is given twice; give all its values in one --vary")
+        vary[name] = values
+    return vary
+
+
 def format_value(value) -> str:
     """A parameter value as it appears in a group name (``28``, ``0.3``, ``true``, ``rk4``)."""
     if isinstance(value, bool):
@@ -162,6 +183,11 @@ def check_point(target, params: dict, numerics: dict, measure: str = "spectrum")
     from .api import resolve_numerics, resolve_target
 
     system, scene_num, _ = resolve_target(target, params)
+    if measure == "phase":  # the phase measure validates its own options
+        from .phase_diagram import check_phase_numerics
+
+        check_phase_numerics(system, scene_num, numerics)
+        return system, scene_num
     keys = ("scheme", "dt", "exponents", "t_transient", "t_align", "t_total", "qr_every")
     num = resolve_numerics(system, scene=scene_num, **{k: numerics.get(k) for k in keys if k in NUMERICS_OF[measure]})
     if numerics.get("seed") is not None:
@@ -311,6 +337,10 @@ def compute_point(target, params: dict, numerics: dict, measure: str = "spectrum
                 from .api import lyapunov_spectrum
 
                 result = lyapunov_spectrum(target, params, **numerics)
+            elif measure == "phase":
+                from .phase_diagram import measure_phase
+
+                result = measure_phase(target, params, **numerics)
             else:
                 from .simulate import simulate
 
@@ -604,7 +634,13 @@ def sweep(target, vary: dict, params: dict | None = None, measure: str = "spectr
         attrs = {"status": outcome.status, "point_json": json.dumps(task.values),
                  "wall_s": outcome.wall_s}
         attrs.update({k: v for k, v in task.values.items() if k not in io.SWEEP_POINT_ATTRS})
-        io.write_sweep_points(out, settings, [(task.group, attrs, outcome.result)], measure)
+        stored, layout = outcome.result, measure
+        if measure == "phase":  # the window's frames in the simulation layout, the class as attributes
+            from .phase_diagram import phase_attrs
+
+            attrs.update(phase_attrs(stored))
+            stored, layout = getattr(stored, "simulation", None), "simulate"
+        io.write_sweep_points(out, settings, [(task.group, attrs, stored)], layout)
         lead = None
         res = outcome.result
         if measure == "spectrum" and res is not None and getattr(res, "exponents", None) is not None \

@@ -6,4 +6,4 @@ Add a new command by writing a module here and naming it in :data:`COMMANDS`.
 """
 
 #: module names, in the order ``stchaos --help`` lists them
-COMMANDS = ["systems", "scenes", "spectrum", "simulate", "plot", "bifurcation", "estimate", "subsystems", "scaling", "reproduce", "dispersion", "stability_diagram", "sweep", "cost"]
+COMMANDS = ["systems", "scenes", "spectrum", "simulate", "plot", "bifurcation", "estimate", "subsystems", "scaling", "reproduce", "dispersion", "stability_diagram", "sweep", "cost", "phase_diagram"]

@@ -77,16 +77,9 @@ def _print_table(d) -> None:
 
 
 def run(args) -> int:
-    from ..sweep import parse_vary, sweep
+    from ..sweep import parse_varies, sweep
 
-    vary = {}
-    for text in args.vary:
-        name, values = parse_vary(text)
-        if name in vary:
-            from ..errors import InputError
-
-            raise InputError(f"--vary {name} is given twice; give all its values in one --vary")
-        vary[name] = values
+    vary = parse_varies(args.vary)
     numerics = _numerics(args)
     progress = Progress.for_args(args)
 
