@@ -170,8 +170,8 @@ def test_wavetrain_scene_is_a_wavetrain():
     assert res.lyapunov is None  # a rigid state needs no spectrum
 
 
-def test_pulse_scene_at_its_numerics_is_a_blinking_peak_not_a_travelling_pulse():
-    """What the scene's own numerics (n = 128, second order, dt = 1e-3) give: not a pulse.
+def test_under_resolved_pulse_is_a_blinking_peak_not_a_travelling_pulse():
+    """What the pulse parameters give at n = 128, second order, dt = 1e-3 (the scene's first numerics): no pulse.
 
     The myosin peak appears, travels and fades again with a period of about
     1.5 in a co-moving frame (the "blinking peak" of the README), so the
@@ -181,15 +181,16 @@ def test_pulse_scene_at_its_numerics_is_a_blinking_peak_not_a_travelling_pulse()
     linear-growth floor 0.018: not chaotic). The next test shows that the
     paper's resolution gives the constant pulse.
     """
-    res = measure_phase("pulse", t_total=40.0, t_window=10.0, exponents=0)
+    res = measure_phase("pulse", {"n": 128, "order": 2}, dt=1e-3, t_total=40.0, t_window=10.0, exponents=0)
     f = res.features
     assert (res.phase, res.rule) == ("oscillatory", 6), res.reason
     assert f["shape_residual"] > 0.5 and f["period"] == pytest.approx(1.5, abs=0.2) and f["n_domains"] == 1
 
 
-def test_pulse_at_the_papers_resolution_is_a_travelling_pulse():
-    """n = 256, fourth order, dt = 5e-4 (the paper: 256 modes, dt 5e-4): one pulse of constant shape and speed."""
-    res = measure_phase("pulse", {"n": 256, "order": 4}, dt=5e-4, t_total=20.0, t_window=4.0, exponents=0)
+def test_pulse_scene_is_a_travelling_pulse():
+    """The scene at the paper's resolution (n = 256, fourth order, dt = 5e-4; the paper: 256 modes,
+    dt 5e-4): one pulse of constant shape and speed."""
+    res = measure_phase("pulse", t_total=20.0, t_window=4.0, exponents=0)
     f = res.features
     assert res.phase == "travelling pulse", res.reason
     assert abs(f["speed"]) == pytest.approx(5.62, abs=0.05) and f["n_domains"] == 1
@@ -211,7 +212,7 @@ def test_kymchaos_state_is_chaotic():
 
 
 def test_runaway_compression_is_a_collapse_class_not_a_crash():
-    res = measure_phase("pulse", {"B": 2.0, "zeta1": 17.0}, t_total=5.0, t_window=1.0)
+    res = measure_phase("pulse", {"B": 2.0, "zeta1": 17.0, "n": 128, "order": 2}, dt=1e-3, t_total=5.0, t_window=1.0)
     assert (res.phase, res.rule) == ("contractile collapse", 1)
     assert "stopped being finite" in res.failure and res.collapse["stage"] == "simulation"
     assert res.collapse["eps_min"] < -10 and res.collapse["rho_max"] > 100  # compression ran away first
