@@ -140,7 +140,7 @@ def linear_region(y, *, rel_tol: float = REGION_REL_TOL, min_rise: float = REGIO
     if not ok.any():
         raise DataError(
             "the divergence curve has no linear region (a straight stretch rising by "
-            f"{min_rise:.0%} of its total rise within {rel_tol:.0%}); the series may be too short or "
+            f"{min_rise:.0%} of its total rise within {rel_tol:.1%}); the series may be too short or "
             "not chaotic: give the fit region explicitly, or a longer horizon"
         )
     score = np.where(ok, n - rms / (rel_tol * total + 1e-300) * 1e-3, -np.inf)
