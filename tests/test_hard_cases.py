@@ -122,6 +122,8 @@ def test_tiny_or_huge_tangent_scale_does_not_matter(scale, rng):
     {"n": 32},                          # coarse grid: dx ~ 0.94, under-resolved peaks
     {"alpha": 8.0, "n": 64},            # very strong catch bond: k exp(alpha eps) up to ~1e9
     {"zeta1": 40.0, "n": 64},           # near the contractile collapse
+    {"alpha": -8.0, "n": 64},           # very strong slip bond: k exp(alpha eps) explodes under compression
+    {"n": 512},                         # fine grid: dx ~ 0.06, the diffusion and Helmholtz symbols ~ 3e2
 ])
 def test_elastomer_hard_scenes_integrate_or_stop_clearly(over, tmp_path):
     """Stiff elastomer cases: either the run ends with finite fields, or it stops with an
