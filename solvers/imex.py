@@ -10,6 +10,16 @@ With a subsystem mask, every tangent stage is truncated to the subsystem
 (explicit parts masked, implicit solves restricted to it), which is this
 scheme applied to the truncated linear system ``dV/dt = P J P V``.
 
+A model may register fused kernels: a stage solve for the state and the
+tangent block with one factorisation of the stage matrix
+(:func:`register_fused_stage_solve`; the protocol's ``implicit_solve`` and
+``implicit_solve_tangent`` must each factor it), and one explicit
+evaluation of ``F_E``, ``J_E V`` and the divergence at a stage state
+(:func:`register_fused_explicit`; the three kernels of the protocol each
+redo what they share, for the elastomer its stress and Helmholtz solve).
+Without them the stepper calls the protocol's kernels; the results are the
+same either way.
+
 The tangent step is the derivative of this map: the same stages with
 ``F_E``, ``F_I`` and the stage solves linearised at the same stage states,
 
@@ -30,17 +40,72 @@ import math
 
 import numpy as np
 
-from .jit import compile_closure, source_fingerprint
+from .jit import compile_closure, kernel, source_fingerprint
 from .steppers import _apply_mask, _CompiledStepper, _finish_interval
 from .system import Kernels
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 DELTA = 1.0 - 1.0 / (2.0 * GAMMA)
 
+#: a model's ``implicit_solve_tangent`` kernel -> its fused stage solve (see register_fused_stage_solve)
+FUSED_STAGE_SOLVES: dict = {}
+#: a model's ``explicit_tangent`` kernel -> its fused explicit evaluation (see register_fused_explicit)
+FUSED_EXPLICIT: dict = {}
+
+
+def register_fused_stage_solve(solve_tangent, fused) -> None:
+    """Declare ``fused(r, p, hg, out, R, Rout, mask)`` as the fused form of a model's stage solves.
+
+    It must do exactly ``implicit_solve(r, p, hg, out)`` followed by
+    ``implicit_solve_tangent(out, p, hg, R, Rout, mask)`` (same results),
+    sharing what the two have in common (the stage matrix depends on the
+    stage state only through what ``r`` already fixes, e.g. the elastomer's
+    eps). The IMEX stepper calls it whenever there are tangent vectors.
+    """
+    FUSED_STAGE_SOLVES[solve_tangent] = fused
+
+
+def register_fused_explicit(explicit_tangent, fused) -> None:
+    """Declare ``fused(y, p, out, V, Vout, with_divergence) -> float`` as the fused explicit evaluation.
+
+    It must do exactly ``explicit(y, p, out)``, ``explicit_tangent(y, p, V,
+    Vout)`` (nothing for k = 0) and return ``divergence(y, p)`` if
+    ``with_divergence`` (else 0.0), computing what the three share once.
+    """
+    FUSED_EXPLICIT[explicit_tangent] = fused
+
 
 @functools.lru_cache(maxsize=None)
-def _make_imex(explicit, explicit_tangent, implicit, implicit_tangent, solve, solve_tangent, divergence, fingerprint):
+def _make_imex(explicit, explicit_tangent, implicit, implicit_tangent, solve, solve_tangent, fused, divergence,
+               fused_explicit, fingerprint):
     g, d = GAMMA, DELTA
+
+    if fused_explicit is None:
+        @kernel
+        def evaluate(y, p, out, V, Vout, with_divergence):
+            total = divergence(y, p) if with_divergence else 0.0
+            explicit(y, p, out)
+            if V.shape[1] > 0:  # state alone: no tangent kernel is called
+                explicit_tangent(y, p, V, Vout)
+            return total
+    else:
+        @kernel
+        def evaluate(y, p, out, V, Vout, with_divergence):
+            return fused_explicit(y, p, out, V, Vout, with_divergence)
+
+    if fused is None:
+        @kernel
+        def stage_solve(r, p, hg, y, R, V, mask):
+            solve(r, p, hg, y)
+            if R.shape[1] > 0:  # state alone: the tangent solve would still factor the stage matrix
+                solve_tangent(y, p, hg, R, V, mask)
+    else:
+        @kernel
+        def stage_solve(r, p, hg, y, R, V, mask):
+            if R.shape[1] > 0:
+                fused(r, p, hg, y, R, V, mask)
+            else:
+                solve(r, p, hg, y)
 
     def run(y, V, p, h, n_intervals, m, qr, n_fields, mean_free, mask, log_r, div_out):
         key = fingerprint  # noqa: F841  (keys the disk cache on the kernel sources)
@@ -55,34 +120,34 @@ def _make_imex(explicit, explicit_tangent, implicit, implicit_tangent, solve, so
         I2 = np.empty((n, k))
         R = np.empty((n, k))
         V2 = np.empty((n, k))
+        # flat views of the blocks: the stage combinations are one loop over all n k entries
+        # (a loop per row would pay its setup 2n times per step)
+        nk = n * k
+        Vf, E1f, E2f, I2f, Rf = V.reshape(nk), E1.reshape(nk), E2.reshape(nk), I2.reshape(nk), R.reshape(nk)
         hg = h * g
         for it in range(n_intervals):
             acc = 0.0
             for _ in range(m):
-                acc += h * divergence(y, p)
-                explicit(y, p, e1)
-                explicit_tangent(y, p, V, E1)
+                acc += h * evaluate(y, p, e1, V, E1, True)
                 _apply_mask(E1, mask)
                 # stage 2
                 for i in range(n):
                     r[i] = y[i] + hg * e1[i]
-                    for j in range(k):
-                        R[i, j] = V[i, j] + hg * E1[i, j]
-                solve(r, p, hg, y2)
-                solve_tangent(y2, p, hg, R, V2, mask)
-                explicit(y2, p, e2)
+                for q in range(nk):
+                    Rf[q] = Vf[q] + hg * E1f[q]
+                stage_solve(r, p, hg, y2, R, V2, mask)
+                evaluate(y2, p, e2, V2, E2, False)
                 implicit(y2, p, i2)
-                explicit_tangent(y2, p, V2, E2)
-                implicit_tangent(y2, p, V2, I2)
-                _apply_mask(E2, mask)
-                _apply_mask(I2, mask)
+                if k > 0:
+                    implicit_tangent(y2, p, V2, I2)
+                    _apply_mask(E2, mask)
+                    _apply_mask(I2, mask)
                 # stage 3 = the new state
                 for i in range(n):
                     r[i] = y[i] + h * (d * e1[i] + (1.0 - d) * e2[i] + (1.0 - g) * i2[i])
-                    for j in range(k):
-                        R[i, j] = V[i, j] + h * (d * E1[i, j] + (1.0 - d) * E2[i, j] + (1.0 - g) * I2[i, j])
-                solve(r, p, hg, y)
-                solve_tangent(y, p, hg, R, V, mask)
+                for q in range(nk):
+                    Rf[q] = Vf[q] + h * (d * E1f[q] + (1.0 - d) * E2f[q] + (1.0 - g) * I2f[q])
+                stage_solve(r, p, hg, y, R, V, mask)
             div_out[it] = acc
             if not _finish_interval(y, V, qr, n_fields, mean_free, mask, log_r, it):
                 return it
@@ -104,5 +169,7 @@ class IMEX(_CompiledStepper):
 
     def _build(self, k: Kernels):
         parts = (k.explicit, k.explicit_tangent, k.implicit, k.implicit_tangent,
-                 k.implicit_solve, k.implicit_solve_tangent, k.divergence)
-        return _make_imex(*parts, source_fingerprint(*parts, _finish_interval, _apply_mask))
+                 k.implicit_solve, k.implicit_solve_tangent, FUSED_STAGE_SOLVES.get(k.implicit_solve_tangent),
+                 k.divergence, FUSED_EXPLICIT.get(k.explicit_tangent))
+        fp = source_fingerprint(*(f for f in parts if f is not None), _finish_interval, _apply_mask)
+        return _make_imex(*parts, fp)

@@ -50,8 +50,9 @@ import math
 
 import numpy as np
 
-from solvers.banded import (cyclic_banded_factor_masked, cyclic_banded_solve, reflect_index,
-                            reflected_banded_factor_masked)
+from solvers.banded import (cyclic_banded_factor_masked, cyclic_banded_solve_rows, cyclic_banded_solve_vector,
+                            reflect_index, reflected_banded_factor_masked)
+from solvers.imex import register_fused_explicit, register_fused_stage_solve
 from solvers.jit import kernel
 from solvers.system import Kernels
 
@@ -105,10 +106,19 @@ def laplacian_symbol(n: int, dx: float, order: int) -> np.ndarray:
 
 @kernel
 def cell_index(j, n, reflect):
-    """Cell read by a stencil at cell offset ``j``: periodic wrap, or the even mirror image."""
+    """Cell read by a stencil at cell offset ``j``: periodic wrap, or the even mirror image.
+
+    Valid for ``-n <= j < 2n`` (stencils are narrower than the grid); a wrap
+    by comparison, not ``j % n``: an integer division in the innermost loops
+    of the stencils would cost more than the arithmetic it indexes.
+    """
     if reflect:
         return reflect_index(j, n)
-    return j % n
+    if j < 0:
+        return j + n
+    if j >= n:
+        return j - n
+    return j
 
 
 @kernel
@@ -117,7 +127,8 @@ def face_index(f, n, reflect):
 
     Periodic: slot ``f mod n``, sign 1. No-flux: the walls are faces -1 and
     n - 1 (sign 0: nothing flows through them); beyond them the odd mirror
-    images, ``F[-2 - f] = -F[f]`` and ``F[2n - 2 - f] = -F[f]``.
+    images, ``F[-2 - f] = -F[f]`` and ``F[2n - 2 - f] = -F[f]``. Valid for
+    ``-n <= f < 2n``.
     """
     if reflect:
         if f == -1 or f == n - 1:
@@ -127,7 +138,11 @@ def face_index(f, n, reflect):
         if f > n - 1:
             return 2 * n - 2 - f, -1.0
         return f, 1.0
-    return f % n, 1.0
+    if f < 0:
+        return f + n, 1.0
+    if f >= n:
+        return f - n, 1.0
+    return f, 1.0
 
 
 def _stencil_matrices(n, mlo, grad, interp, g, reflect):
@@ -146,13 +161,26 @@ def _stencil_matrices(n, mlo, grad, interp, g, reflect):
     return Gr, In, Dv, G
 
 
-def _grid_data(v) -> np.ndarray:
-    """[dx, mlo, ms, n, grad (ms), interp (ms), wg, g (2wg+1), trG, dgh (n), ca (n ms), cg (n ms)].
+# Grid data in the parameter vector, after the model parameters: a header (_DX.._HM), the start of
+# each block of _BLOCKS (absolute indices into p), then the blocks (see _grid_data).
+_DX, _MLO, _MS, _N, _WG, _HROWS, _HM = range(7)
+_BLOCKS = ("grad", "interp", "g", "trg", "dgh", "ca", "cg", "hlu", "hz", "hck")
+_GRAD, _INTERP, _G, _TRG, _DGH, _CA, _CG, _HLU, _HZ, _HCK = range(len(_BLOCKS))
+_OFFSETS = _NM + 7
 
-    The last four are for the exact divergence: the trace of the stencil G,
+
+def _grid_data(v) -> np.ndarray:
+    """Header, block offsets and blocks: grad, interp (ms each), g (2wg+1), trG, dgh (n), ca, cg (n ms),
+    and the factors of the Helmholtz matrix 1 - G (hlu, hz, hck; empty without viscosity).
+
+    trG, dgh, ca, cg are for the exact divergence: the trace of the stencil G,
     the diagonal of Div Grad H (H = (1 - G)^{-1}, H = 1 without viscosity),
     and per cell i and stencil entry m the sign-carrying entries of I and of
-    Grad H at (face read by Div, cell i).
+    Grad H at (face read by Div, cell i). The Helmholtz matrix depends on the
+    grid only, so it is factored here once (banded LU, and for periodic cells
+    the Woodbury corner correction), not in every kernel call; the factors
+    travel in the parameter vector, an argument, so numba's disk cache keys
+    stay the same (see solvers/jit.py).
     """
     n, dx, order = v["n"], v["length"] / v["n"], v["order"]
     reflect = BOUNDARY_CONDITIONS[v["bc"]]
@@ -169,8 +197,106 @@ def _grid_data(v) -> np.ndarray:
             slot, sign = face_index(i - mlo - m, n, reflect)
             ca[i, m] = sign * In[slot, i]
             cg[i, m] = sign * GH[slot, i]
-    return np.concatenate([[dx, mlo, grad.size, n], grad, interp, [wg], g, [np.trace(G)], dgh,
-                           ca.ravel(), cg.ravel()])
+    if v["viscosity"]:
+        fac = reflected_banded_factor_masked if reflect else cyclic_banded_factor_masked
+        hlu, hz, hck = fac(np.ones(n), -1.0, g, np.zeros(0))  # plain Python, once per system
+    else:
+        hlu, hz, hck = np.zeros((0, 2 * wg + 1)), np.zeros((0, 0)), np.zeros((0, 0))
+    blocks = [grad, interp, g, [np.trace(G)], dgh, ca.ravel(), cg.ravel(), hlu.ravel(), hz.ravel(), hck.ravel()]
+    head = [dx, mlo, grad.size, n, wg, hlu.shape[0], hz.shape[1]]
+    offsets, start = [], _OFFSETS + len(blocks)
+    for b in blocks:
+        offsets.append(start)
+        start += len(b)
+    return np.concatenate([head, offsets, *[np.asarray(b, dtype=float) for b in blocks]])
+
+
+@kernel
+def _grid(p):
+    """n, mlo, ms, wg: cells, first cell offset of a face stencil, its width, half-width of G."""
+    return int(p[_NM + _N]), int(p[_NM + _MLO]), int(p[_NM + _MS]), int(p[_NM + _WG])
+
+
+@kernel
+def _block(p, b, size):
+    start = int(p[_OFFSETS + b])
+    return p[start: start + size]
+
+
+@kernel
+def _stencils(p):
+    """grad, interp (cells -> faces) and g (the stencil of G)."""
+    n, mlo, ms, wg = _grid(p)
+    return _block(p, _GRAD, ms), _block(p, _INTERP, ms), _block(p, _G, 2 * wg + 1)
+
+
+@kernel
+def _trace_data(p):
+    """trG, dgh, ca, cg (see _grid_data)."""
+    n, mlo, ms, wg = _grid(p)
+    return (p[int(p[_OFFSETS + _TRG])], _block(p, _DGH, n), _block(p, _CA, n * ms),
+            _block(p, _CG, n * ms))
+
+
+@kernel
+def _helmholtz(p):
+    """The precomputed factors (lu, z, ck) of 1 - G, in the layout of solvers.banded."""
+    n, mlo, ms, wg = _grid(p)
+    rows, m, width = int(p[_NM + _HROWS]), int(p[_NM + _HM]), 2 * wg + 1
+    return (_block(p, _HLU, rows * width).reshape((rows, width)), _block(p, _HZ, rows * m).reshape((rows, m)),
+            _block(p, _HCK, m * m).reshape((m, m)))
+
+
+# ---------------------------------------------------------------------------
+# flat passes over the interior rows: 1-D views of C-ordered (rows, k) blocks, one loop for all rows
+# (a loop per row pays its setup, about 10 ns, per row; and measured, a loop indexing x[q - k] was not
+# vectorised where the same loop over the offset view x[k:] indexed by q alone was)
+@kernel
+def _sum2(dst, a, b, wa, wb, count):
+    for q in range(count):
+        dst[q] = wa * a[q] + wb * b[q]
+
+
+@kernel
+def _sum4(dst, a, b, c, d, wa, wb, wc, wd, count):
+    for q in range(count):
+        dst[q] = wa * a[q] + wb * b[q] + wc * c[q] + wd * d[q]
+
+
+@kernel
+def _sum2_sub(dst, a, b, wa, wb, e, we, count):
+    for q in range(count):
+        dst[q] = (wa * a[q] + wb * b[q]) - we * e[q]
+
+
+@kernel
+def _sum4_sub(dst, a, b, c, d, wa, wb, wc, wd, e, we, count):
+    for q in range(count):
+        dst[q] = (wa * a[q] + wb * b[q] + wc * c[q] + wd * d[q]) - we * e[q]
+
+
+@kernel
+def _scaled_sum3(dst, x, k, g, s, count):
+    """dst[q] = s * (g0 x[q] + g1 x[q + k] + g2 x[q + 2k])."""
+    x1, x2 = x[k:], x[2 * k:]
+    g0, g1, g2 = g[0], g[1], g[2]
+    for q in range(count):
+        dst[q] = s * (g0 * x[q] + g1 * x1[q] + g2 * x2[q])
+
+
+@kernel
+def _scaled_sum7(dst, x, k, g, s, count):
+    """dst[q] = s * sum_o g_o x[q + o k], o = 0..6."""
+    x1, x2, x3, x4, x5, x6 = x[k:], x[2 * k:], x[3 * k:], x[4 * k:], x[5 * k:], x[6 * k:]
+    g0, g1, g2, g3, g4, g5, g6 = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
+    for q in range(count):
+        dst[q] = s * (g0 * x[q] + g1 * x1[q] + g2 * x2[q] + g3 * x3[q] + g4 * x4[q] + g5 * x5[q] + g6 * x6[q])
+
+
+@kernel
+def _copy(dst, src, count):
+    for q in range(count):
+        dst[q] = src[q]
 
 
 # ---------------------------------------------------------------------------
@@ -178,31 +304,33 @@ def _grid_data(v) -> np.ndarray:
 @functools.lru_cache(maxsize=None)
 def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffusion, turnover, strain_unbinding):
     """Kernels of the elastomer for one boundary condition (``reflect``: no-flux) and one
-    combination of effects (flags fixed at compile time)."""
+    combination of effects (flags fixed at compile time).
 
-    @kernel
-    def layout(p):
-        base = _NM
-        mlo = int(p[base + 1])
-        ms = int(p[base + 2])
-        n = int(p[base + 3])
-        b = base + 4
-        grad = p[b: b + ms]
-        interp = p[b + ms: b + 2 * ms]
-        wg = int(p[b + 2 * ms])
-        b += 2 * ms + 1
-        g = p[b: b + 2 * wg + 1]
-        b += 2 * wg + 1
-        trg = p[b]
-        dgh = p[b + 1: b + 1 + n]
-        b += 1 + n
-        ca = p[b: b + n * ms]
-        cg = p[b + n * ms: b + 2 * n * ms]
-        return mlo, grad, interp, g, trg, dgh, ca, cg
+    Layout and speed. A block of k tangent vectors is (2n, k) in C order (the
+    eps rows, then the rho rows); the state is the same with k = 1, so one
+    set of field operators serves both. The operators work on flat 1-D views
+    with a row offset: the stencils over the interior rows are one loop over
+    all of them (:func:`_sum4` and friends), the few rows next to the
+    periodic seam or the walls go through the index maps. Banded sweeps,
+    which run row after row, and the passes with a coefficient per row loop
+    over the rows with the k vectors innermost. The eps rows of ``out`` hold
+    the tangent stress until the last pass overwrites them. Tangent kernels
+    return at once for k = 0. The Helmholtz matrix is factored once per
+    system (:func:`_grid_data`), the implicit stage matrix once per stage:
+    the fused kernels registered with :mod:`solvers.imex`
+    (``explicit_all``: F_E, J_E V and tr J from one stress and Helmholtz
+    solve; ``implicit_solve_pair``: the state's and the tangent's stage solve
+    from one factorisation) give the IMEX stepper the same results as the
+    protocol's kernels with that work shared.
+    """
 
     @kernel
     def cell(j, n):
         return cell_index(j, n, reflect)
+
+    @kernel
+    def face(f, n):
+        return face_index(f, n, reflect)
 
     @kernel
     def factor(d, a, stencil, keep):
@@ -210,6 +338,84 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
         if reflect:
             return reflected_banded_factor_masked(d, a, stencil, keep)
         return cyclic_banded_factor_masked(d, a, stencil, keep)
+
+    @kernel
+    def to_faces(X, xr, w, mlo, n, k, F, fr):
+        """F[fr + f] = sum_m w_m X[xr + cell(f + mlo + m)] for the n faces (flat, rows of k)."""
+        ms = w.size
+        flo, fhi = -mlo, n - ms - mlo + 1  # faces whose cells need no index map
+        cnt = (fhi - flo) * k
+        dst = F[(fr + flo) * k:]
+        b = (xr + flo + mlo) * k
+        if ms == 4:
+            _sum4(dst, X[b:], X[b + k:], X[b + 2 * k:], X[b + 3 * k:], w[0], w[1], w[2], w[3], cnt)
+        else:
+            _sum2(dst, X[b:], X[b + k:], w[0], w[1], cnt)
+        for f in range(n):
+            if flo <= f < fhi:
+                continue
+            for j in range(k):
+                s = 0.0
+                for m in range(ms):
+                    s += w[m] * X[(xr + cell(f + mlo + m, n)) * k + j]
+                F[(fr + f) * k + j] = s
+
+    @kernel
+    def div_cells(F, fr, g, mlo, n, k, sc, O, orow, E, erow, c):
+        """O[orow + i] = sc * sum_m sign_m g_m F[fr + face(i - mlo - m)] - c E[erow + i] (flat, rows of k).
+
+        With sc = -1 this is Div F (``Div = -Grad^T``); the face signs are 0 at
+        a no-flux wall and -1 for a mirrored face. ``c == 0`` leaves out E.
+        """
+        ms = g.size
+        ilo, ihi = ms - 1 + mlo, n - 1 + mlo  # cells whose faces need no index map (nor a wall)
+        cnt = (ihi - ilo) * k
+        dst = O[(orow + ilo) * k:]
+        b = (fr + ilo - mlo) * k
+        w0, w1 = sc * g[0], sc * g[1]
+        if ms == 4:
+            w2, w3 = sc * g[2], sc * g[3]
+            if c != 0.0:
+                _sum4_sub(dst, F[b:], F[b - k:], F[b - 2 * k:], F[b - 3 * k:], w0, w1, w2, w3,
+                          E[(erow + ilo) * k:], c, cnt)
+            else:
+                _sum4(dst, F[b:], F[b - k:], F[b - 2 * k:], F[b - 3 * k:], w0, w1, w2, w3, cnt)
+        else:
+            if c != 0.0:
+                _sum2_sub(dst, F[b:], F[b - k:], w0, w1, E[(erow + ilo) * k:], c, cnt)
+            else:
+                _sum2(dst, F[b:], F[b - k:], w0, w1, cnt)
+        for i in range(n):
+            if ilo <= i < ihi:
+                continue
+            for j in range(k):
+                s = 0.0
+                for m in range(ms):
+                    f, sign = face(i - mlo - m, n)
+                    s += (sc * sign * g[m]) * F[(fr + f) * k + j]
+                if c != 0.0:
+                    s -= c * E[(erow + i) * k + j]
+                O[(orow + i) * k + j] = s
+
+    @kernel
+    def apply_g(X, xr, g, n, k, s, O, orow):
+        """O[orow + i] = s * sum_o g_o X[xr + cell(i + o)], o = -wg..wg (flat, rows of k)."""
+        wg = (g.size - 1) // 2
+        cnt = (n - 2 * wg) * k
+        dst = O[(orow + wg) * k:]
+        src = X[xr * k:]
+        if wg == 3:
+            _scaled_sum7(dst, src, k, g, s, cnt)
+        else:
+            _scaled_sum3(dst, src, k, g, s, cnt)
+        for i in range(n):
+            if wg <= i < n - wg:
+                continue
+            for j in range(k):
+                t = 0.0
+                for o in range(-wg, wg + 1):
+                    t += g[wg + o] * X[(xr + cell(i + o, n)) * k + j]
+                O[(orow + i) * k + j] = s * t
 
     @kernel
     def chi(e, p):
@@ -223,7 +429,7 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
         return p[4], 0.0
 
     @kernel
-    def stress0(eps, rho, p, s0, ds_de, ds_dr):
+    def stress0_partials(eps, rho, p, s0, ds_de, ds_dr):
         """sigma0 and its pointwise partial derivatives."""
         elastic = p[0] - p[3] * p[3]
         z1, z2 = p[1], p[2]
@@ -240,48 +446,20 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
                 ds_dr[i] = z1 * ch
 
     @kernel
-    def stress_terms(y, p):
-        """Split the state; sigma0 as an (n, 1) column and its partial derivatives."""
-        n = y.size // 2
-        eps, rho = y[:n], y[n:]
-        s0 = np.empty((n, 1))
-        de = np.empty(n)
-        dr = np.empty(n)
-        stress0(eps, rho, p, s0[:, 0], de, dr)
-        return n, eps, rho, s0, de, dr
-
-    @kernel
-    def total_stress(S, p):
-        """sigma from sigma0, in place, for each column of S (n, k): (1 - G) sigma = sigma0."""
+    def helmholtz_vector(s, p):
+        """sigma from sigma0 in place: (1 - G) sigma = sigma0 (precomputed factors)."""
         if viscosity:
-            g = layout(p)[3]
-            lu, z, ck = factor(np.ones(S.shape[0]), -1.0, g, np.zeros(0))
-            cyclic_banded_solve(lu, z, ck, S)
+            lu, z, ck = _helmholtz(p)
+            cyclic_banded_solve_vector(lu, z, ck, s)
 
     @kernel
-    def to_faces(X, mlo, w, out):
-        """out[f, j] = sum_m w_m X[f + mlo + m, j] (cells -> faces)."""
-        n, k = X.shape
-        for f in range(n):
-            for j in range(k):
-                out[f, j] = 0.0
-            for m in range(w.size):
-                c = cell(f + mlo + m, n)
-                wm = w[m]
-                for j in range(k):
-                    out[f, j] += wm * X[c, j]
-
-    @kernel
-    def div_add(F, mlo, grad, scale, out, col0):
-        """out[i, col0 + j] += scale * Div F = -scale * sum_m grad_m F[i - mlo - m, j]."""
-        n, k = F.shape
-        for i in range(n):
-            for m in range(grad.size):
-                f, sign = face_index(i - mlo - m, n, reflect)
-                if sign != 0.0:
-                    gm = scale * sign * grad[m]
-                    for j in range(k):
-                        out[i, col0 + j] -= gm * F[f, j]
+    def state_faces(s, rho, p, v, rf):
+        """v = Grad sigma and, with advection, rf = I(rho) on the faces."""
+        n, mlo, ms, wg = _grid(p)
+        grad, interp, g = _stencils(p)
+        to_faces(s, 0, grad, mlo, n, 1, v, 0)
+        if advection:
+            to_faces(rho, 0, interp, mlo, n, 1, rf, 0)
 
     @kernel
     def kappa(e, p):
@@ -290,135 +468,261 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
         return p[9]
 
     @kernel
-    def explicit(y, p, out):
-        n, eps, rho, s0, de, dr = stress_terms(y, p)
-        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
-        total_stress(s0, p)
-        v = np.empty((n, 1))
-        to_faces(s0, mlo, grad, v)
-        o = out.reshape((2 * n, 1))
-        o[:, 0] = 0.0
-        div_add(v, mlo, grad, 1.0, o[:n], 0)  # d eps/dt = Div v
+    def state_part(y, p, work):
+        """The state's pieces that the explicit kernels share, in work (5n): sigma0's partial
+        derivatives de, dr (rows 1, 2), and with advection or for the rhs the face velocity
+        v = Grad sigma and rf = I(rho) (rows 3, 4; row 0 holds sigma)."""
+        n = y.size // 2
+        s, de, dr, v, rf = work[:n], work[n:2 * n], work[2 * n:3 * n], work[3 * n:4 * n], work[4 * n:]
+        stress0_partials(y[:n], y[n:], p, s, de, dr)
+        helmholtz_vector(s, p)
+        state_faces(s, y[n:], p, v, rf)
+
+    @kernel
+    def explicit_from(y, p, work, out):
+        """F_E(y) from the state's pieces (state_part)."""
+        n, mlo, ms, wg = _grid(p)
+        grad, interp, g = _stencils(p)
+        faces = work[3 * n:]  # v, then I(rho) v over rf (not needed after this)
+        div_cells(faces, 0, grad, mlo, n, 1, -1.0, out, 0, y, 0, 0.0)  # d eps/dt = Div v
         if advection:
-            rf = np.empty((n, 1))
-            to_faces(rho.reshape((n, 1)), mlo, interp, rf)
             for f in range(n):
-                rf[f, 0] *= v[f, 0]
-            div_add(rf, mlo, grad, -1.0, o[n:], 0)  # -Div(I(rho) v)
+                faces[n + f] *= faces[f]
+            div_cells(faces, n, grad, mlo, n, 1, 1.0, out, n, y, 0, 0.0)  # -Div(I(rho) v)
+        else:
+            for i in range(n):
+                out[n + i] = 0.0
+        if turnover:
+            c = p[3]
+            for i in range(n):
+                out[n + i] += 1.0 - c * y[i]
+
+    @kernel
+    def divergence_from(y, p, work):
+        """tr J, exactly, from the state's pieces (see _grid_data for the precomputed ones)."""
+        n, mlo, ms, wg = _grid(p)
+        grad, interp, g = _stencils(p)
+        trg, dgh, ca, cg = _trace_data(p)
+        de, dr, v, rf = work[n:2 * n], work[2 * n:3 * n], work[3 * n:4 * n], work[4 * n:]
+        total = 0.0
+        for i in range(n):
+            total += dgh[i] * de[i]
+        if advection:
+            for i in range(n):
+                for m in range(ms):
+                    f = face(i - mlo - m, n)[0]
+                    total += grad[m] * (ca[i * ms + m] * v[f] + rf[f] * cg[i * ms + m] * dr[i])
+        if diffusion:
+            total += p[8] * trg
         if turnover:
             for i in range(n):
-                out[n + i] += 1.0 - p[3] * eps[i]
+                total -= kappa(y[i], p)
+        return total
+
+    @kernel
+    def tangent_from(y, p, work, V, out):
+        """J_E(y) V from the state's pieces (state_part)."""
+        n, mlo, ms, wg = _grid(p)
+        k = V.shape[1]
+        grad, interp, g = _stencils(p)
+        de, dr, v, rf = work[n:2 * n], work[2 * n:3 * n], work[3 * n:4 * n], work[4 * n:]
+        # tangent of sigma0, then of sigma (one banded solve for all k), in the eps rows of out
+        for i in range(n):
+            a = de[i]
+            b = dr[i]
+            for j in range(k):
+                out[i, j] = a * V[i, j] + b * V[n + i, j]
+        if viscosity:
+            lu, z, ck = _helmholtz(p)
+            cyclic_banded_solve_rows(lu, z, ck, out, 0)
+        # faces: rows f: d v = Grad d sigma; rows n + f: d(I(rho) v) = v I(d rho) + I(rho) d v
+        F = np.empty((2 * n if advection else n, k))
+        Ff, Of, Vf = F.reshape(F.size), out.reshape(out.size), V.reshape(V.size)
+        to_faces(Of, 0, grad, mlo, n, k, Ff, 0)
+        if advection:
+            w0, w1 = interp[0], interp[1]
+            w2 = interp[2] if ms == 4 else 0.0
+            w3 = interp[3] if ms == 4 else 0.0
+            for f in range(n):
+                c0 = n + cell(f + mlo, n)
+                c1 = n + cell(f + mlo + 1, n)
+                vf, rff = v[f], rf[f]
+                if ms == 4:
+                    c2 = n + cell(f + mlo + 2, n)
+                    c3 = n + cell(f + mlo + 3, n)
+                    for j in range(k):
+                        F[n + f, j] = vf * (w0 * V[c0, j] + w1 * V[c1, j] + w2 * V[c2, j] + w3 * V[c3, j]) + rff * F[f, j]
+                else:
+                    for j in range(k):
+                        F[n + f, j] = vf * (w0 * V[c0, j] + w1 * V[c1, j]) + rff * F[f, j]
+        # cells: d eps/dt = Div d v; d rho/dt = -Div d(I(rho) v) - c d eps
+        c = p[3] if turnover else 0.0
+        div_cells(Ff, 0, grad, mlo, n, k, -1.0, Of, 0, Vf, 0, 0.0)
+        if advection:
+            div_cells(Ff, n, grad, mlo, n, k, 1.0, Of, n, Vf, 0, c)
+        else:
+            for q in range(n * k):
+                Of[n * k + q] = -c * Vf[q]
+
+    @kernel
+    def explicit(y, p, out):
+        work = np.empty(5 * (y.size // 2))
+        state_part(y, p, work)
+        explicit_from(y, p, work, out)
 
     @kernel
     def explicit_tangent(y, p, V, out):
-        n, eps, rho, s0, de, dr = stress_terms(y, p)
-        k = V.shape[1]
-        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
-        dS = np.empty((n, k))
-        for i in range(n):
-            for j in range(k):
-                dS[i, j] = de[i] * V[i, j] + dr[i] * V[n + i, j]
-        # one banded solve for the state stress and all tangent stresses
-        both = np.empty((n, k + 1))
-        both[:, 0] = s0[:, 0]
-        both[:, 1:] = dS
-        total_stress(both, p)
-        faces = np.empty((n, k + 1))
-        to_faces(both, mlo, grad, faces)  # v and dv
-        for i in range(2 * n):
-            for j in range(k):
-                out[i, j] = 0.0
-        div_add(faces[:, 1:], mlo, grad, 1.0, out[:n], 0)
-        if advection:
-            rf = np.empty((n, 1))
-            to_faces(rho.reshape((n, 1)), mlo, interp, rf)
-            drf = np.empty((n, k))
-            to_faces(V[n:], mlo, interp, drf)
-            for f in range(n):
-                for j in range(k):
-                    drf[f, j] = drf[f, j] * faces[f, 0] + rf[f, 0] * faces[f, 1 + j]
-            div_add(drf, mlo, grad, -1.0, out[n:], 0)
-        if turnover:
-            for i in range(n):
-                for j in range(k):
-                    out[n + i, j] -= p[3] * V[i, j]
+        if V.shape[1] == 0:
+            return
+        work = np.empty(5 * (y.size // 2))
+        state_part(y, p, work)
+        tangent_from(y, p, work, V, out)
+
+    @kernel
+    def divergence(y, p):
+        work = np.empty(5 * (y.size // 2))
+        state_part(y, p, work)
+        return divergence_from(y, p, work)
+
+    @kernel
+    def explicit_all(y, p, out, V, Vout, with_divergence):
+        """explicit(y, p, out), explicit_tangent(y, p, V, Vout) and, if asked, divergence(y, p) (returned;
+        else 0): the state's stress, Helmholtz solve and faces computed once for the three."""
+        work = np.empty(5 * (y.size // 2))
+        state_part(y, p, work)
+        total = divergence_from(y, p, work) if with_divergence else 0.0
+        if V.shape[1] > 0:
+            tangent_from(y, p, work, V, Vout)
+        explicit_from(y, p, work, out)
+        return total
 
     @kernel
     def implicit(y, p, out):
-        n = y.size // 2
-        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
-        wg = (g.size - 1) // 2
+        n, mlo, ms, wg = _grid(p)
+        grad, interp, g = _stencils(p)
         for i in range(n):
             out[i] = 0.0
-            s = 0.0
-            if diffusion:
-                for o in range(-wg, wg + 1):
-                    s += g[wg + o] * y[n + cell(i + o, n)]
-                s *= p[8]
-            if turnover:
-                s -= kappa(y[i], p) * y[n + i]
-            out[n + i] = s
+        if diffusion:
+            apply_g(y, n, g, n, 1, p[8], out, n)
+        else:
+            for i in range(n):
+                out[n + i] = 0.0
+        if turnover:
+            for i in range(n):
+                out[n + i] -= kappa(y[i], p) * y[n + i]
+
+    @kernel
+    def implicit_rho(y, p, V, O, orow):
+        """The rho rows of J_I V into the rows [orow, orow + n) of O ((rows, k))."""
+        n, mlo, ms, wg = _grid(p)
+        k = V.shape[1]
+        grad, interp, g = _stencils(p)
+        Of = O.reshape(O.size)
+        if diffusion:
+            apply_g(V.reshape(V.size), n, g, n, k, p[8], Of, orow)
+        else:
+            for q in range(n * k):
+                Of[orow * k + q] = 0.0
+        if turnover:
+            for i in range(n):
+                kap = kappa(y[i], p)
+                r = orow + i
+                if strain_unbinding:
+                    cross = p[10] * kap * y[n + i]
+                    for j in range(k):
+                        O[r, j] = (O[r, j] - kap * V[n + i, j]) - cross * V[i, j]
+                else:
+                    for j in range(k):
+                        O[r, j] -= kap * V[n + i, j]
 
     @kernel
     def implicit_tangent(y, p, V, out):
         n = y.size // 2
         k = V.shape[1]
-        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
-        wg = (g.size - 1) // 2
-        for i in range(n):
-            kap = kappa(y[i], p)
-            for j in range(k):
-                out[i, j] = 0.0
-                s = 0.0
-                if diffusion:
-                    for o in range(-wg, wg + 1):
-                        s += g[wg + o] * V[n + cell(i + o, n), j]
-                    s *= p[8]
-                if turnover:
-                    s -= kap * V[n + i, j]
-                    if strain_unbinding:
-                        s -= p[10] * kap * y[n + i] * V[i, j]
-                out[n + i, j] = s
+        if k == 0:
+            return
+        Of = out.reshape(out.size)
+        for q in range(n * k):
+            Of[q] = 0.0
+        implicit_rho(y, p, V, out, n)
 
     @kernel
-    def implicit_matrix(eps, p, hg, keep):
-        """Factors of (1 + hg kappa(eps)) - hg D G, the rho block of each stage solve
+    def kappas(eps, p, kap):
+        for i in range(eps.size):
+            kap[i] = kappa(eps[i], p)
+
+    @kernel
+    def implicit_factor(kap, p, hg, keep):
+        """Factors of (1 + hg kappa) - hg D G, the rho block of each stage solve
         (truncated to the cells where ``keep`` is 1, if ``keep`` is not empty)."""
-        n = eps.size
-        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
+        n = kap.size
+        g = _stencils(p)[2]
         d = np.ones(n)
         if turnover:
             for i in range(n):
-                d[i] += hg * kappa(eps[i], p)
+                d[i] = 1.0 + hg * kap[i]
         scale = -hg * p[8] if diffusion else 0.0
         return factor(d, scale, g, keep)
 
     @kernel
+    def tangent_stage_solve(Y, p, hg, kap, lu, z, ck, R, out):
+        """dY with dY - hg J_I(Y) dY = R, given the factors of the stage matrix at Y: eps rows
+        unchanged, rho rows (1 + hg kappa - hg D G) drho = R_rho - hg alpha kappa rho R_eps."""
+        n = Y.size // 2
+        k = R.shape[1]
+        Of, Rf = out.reshape(out.size), R.reshape(R.size)
+        _copy(Of, Rf, n * k)
+        if turnover and strain_unbinding:
+            for i in range(n):
+                cf = hg * p[10] * kap[i] * Y[n + i]
+                for j in range(k):
+                    out[n + i, j] = R[n + i, j] - cf * R[i, j]
+        else:
+            _copy(Of[n * k:], Rf[n * k:], n * k)
+        cyclic_banded_solve_rows(lu, z, ck, out, n)
+
+    @kernel
     def implicit_solve(r, p, hg, out):
         n = r.size // 2
-        for i in range(n):
+        kap = np.empty(n)
+        if turnover:
+            kappas(r[:n], p, kap)
+        lu, z, ck = implicit_factor(kap, p, hg, np.zeros(0))
+        for i in range(2 * n):
             out[i] = r[i]
-        lu, z, ck = implicit_matrix(r[:n], p, hg, np.zeros(0))
-        b = np.empty((n, 1))
-        b[:, 0] = r[n:]
-        cyclic_banded_solve(lu, z, ck, b)
-        out[n:] = b[:, 0]
+        cyclic_banded_solve_vector(lu, z, ck, out[n:])
 
     @kernel
     def implicit_solve_tangent(Y, p, hg, R, out, mask):
         n = Y.size // 2
         k = R.shape[1]
-        lu, z, ck = implicit_matrix(Y[:n], p, hg, mask[n:] if mask.size > 0 else mask)
-        b = np.empty((n, k))
-        for i in range(n):
-            kap = kappa(Y[i], p)
-            for j in range(k):
-                out[i, j] = R[i, j]
-                b[i, j] = R[n + i, j]
-                if turnover and strain_unbinding:
-                    b[i, j] -= hg * p[10] * kap * Y[n + i] * R[i, j]
-        cyclic_banded_solve(lu, z, ck, b)
-        out[n:, :] = b
+        if k == 0:
+            return
+        kap = np.empty(n)
+        if turnover:
+            kappas(Y[:n], p, kap)
+        lu, z, ck = implicit_factor(kap, p, hg, mask[n:] if mask.size > 0 else mask)
+        tangent_stage_solve(Y, p, hg, kap, lu, z, ck, R, out)
+
+    @kernel
+    def implicit_solve_pair(r, p, hg, out, R, Rout, mask):
+        """implicit_solve(r, p, hg, out), then implicit_solve_tangent(out, p, hg, R, Rout, mask), with
+        one kappa per cell and one factorisation (the stage matrix depends on eps, which the solve
+        copies from r); a subsystem mask truncates the tangent's matrix, factored apart."""
+        n = r.size // 2
+        k = R.shape[1]
+        kap = np.empty(n)
+        if turnover:
+            kappas(r[:n], p, kap)
+        lu, z, ck = implicit_factor(kap, p, hg, np.zeros(0))
+        for i in range(2 * n):
+            out[i] = r[i]
+        cyclic_banded_solve_vector(lu, z, ck, out[n:])
+        if k == 0:
+            return
+        if mask.size > 0:
+            lu, z, ck = implicit_factor(kap, p, hg, mask[n:])
+        tangent_stage_solve(out, p, hg, kap, lu, z, ck, R, Rout)
 
     @kernel
     def rhs(y, p, out):
@@ -431,38 +735,17 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
     @kernel
     def tangent(y, p, V, out):
         explicit_tangent(y, p, V, out)
-        tmp = np.empty(V.shape)
-        implicit_tangent(y, p, V, tmp)
-        for i in range(V.shape[0]):
-            for j in range(V.shape[1]):
-                out[i, j] += tmp[i, j]
-
-    @kernel
-    def divergence(y, p):
-        """tr J, exactly (see _grid_data for the precomputed pieces)."""
-        n, eps, rho, s0, de, dr = stress_terms(y, p)
-        mlo, grad, interp, g, trg, dgh, ca, cg = layout(p)
-        total = 0.0
-        for i in range(n):
-            total += dgh[i] * de[i]
-        if advection:
-            total_stress(s0, p)
-            v = np.empty((n, 1))
-            to_faces(s0, mlo, grad, v)
-            rf = np.empty((n, 1))
-            to_faces(rho.reshape((n, 1)), mlo, interp, rf)
-            ms = grad.size
+        n = y.size // 2
+        k = V.shape[1]
+        if k > 0:
+            tmp = np.empty((n, k))
+            implicit_rho(y, p, V, tmp, 0)
             for i in range(n):
-                for m in range(ms):
-                    f = face_index(i - mlo - m, n, reflect)[0]
-                    total += grad[m] * (ca[i * ms + m] * v[f, 0] + rf[f, 0] * cg[i * ms + m] * dr[i])
-        if diffusion:
-            total += p[8] * trg
-        if turnover:
-            for i in range(n):
-                total -= kappa(eps[i], p)
-        return total
+                for j in range(k):
+                    out[n + i, j] += tmp[i, j]
 
+    register_fused_stage_solve(implicit_solve_tangent, implicit_solve_pair)
+    register_fused_explicit(explicit_tangent, explicit_all)
     return dict(
         rhs=rhs, tangent=tangent, divergence=divergence, explicit=explicit,
         explicit_tangent=explicit_tangent, implicit=implicit, implicit_tangent=implicit_tangent,
