@@ -25,6 +25,11 @@ stiff part that is cheap to solve for (implicit-explicit schemes) supplies
 ``implicit_solve_tangent(Y, p, hg, R, out, mask)`` (the ``dY`` with
 ``dY - hg J_I(Y) dY = R``, at that solution ``Y``; with a non-empty 0/1
 ``mask``, ``J_I`` truncated to the masked variables, for subsystem spectra).
+A model may also register fused forms of these kernels for speed (one stress
+solve for the explicit part, its tangent and the divergence; one
+factorisation for the state and tangent stage solves): see
+:func:`solvers.imex.register_fused_explicit` and
+:func:`solvers.imex.register_fused_stage_solve`.
 """
 
 from __future__ import annotations
