@@ -682,7 +682,8 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
         cyclic_banded_solve_rows(lu, z, ck, out, n)
 
     @kernel
-    def implicit_solve(r, p, hg, out):
+    def state_stage_solve(r, p, hg, out):
+        """The state's stage solve; returns the rates and the factors for a tangent solve to reuse."""
         n = r.size // 2
         kap = np.empty(n)
         if turnover:
@@ -691,6 +692,11 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
         for i in range(2 * n):
             out[i] = r[i]
         cyclic_banded_solve_vector(lu, z, ck, out[n:])
+        return kap, lu, z, ck
+
+    @kernel
+    def implicit_solve(r, p, hg, out):
+        state_stage_solve(r, p, hg, out)
 
     @kernel
     def implicit_solve_tangent(Y, p, hg, R, out, mask):
@@ -711,13 +717,7 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
         copies from r); a subsystem mask truncates the tangent's matrix, factored apart."""
         n = r.size // 2
         k = R.shape[1]
-        kap = np.empty(n)
-        if turnover:
-            kappas(r[:n], p, kap)
-        lu, z, ck = implicit_factor(kap, p, hg, np.zeros(0))
-        for i in range(2 * n):
-            out[i] = r[i]
-        cyclic_banded_solve_vector(lu, z, ck, out[n:])
+        kap, lu, z, ck = state_stage_solve(r, p, hg, out)
         if k == 0:
             return
         if mask.size > 0:
