@@ -15,6 +15,7 @@ from solvers.steppers import make_stepper
 from stchaos import api
 from stchaos.systems import get_system
 from stchaos.linear_stability import discrete_dispersion
+from stchaos.subsystems_tangent import site_mask
 from stchaos.systems.elastomer import EFFECTS, homogeneous_state
 
 COMBOS = list(itertools.product((True, False), repeat=len(EFFECTS)))
@@ -90,6 +91,36 @@ def test_effect_off_equals_zero_coefficient(effect, coefficients, rng):
     _python_run(make_stepper("imex", zero.kernels, 5e-3), b, empty.copy(), 20)
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
     assert np.max(np.abs(a - y0)) > 1e-3  # it moved
+
+
+@pytest.mark.parametrize("bc", ["periodic", "no-flux"])
+@pytest.mark.parametrize("diffusion,turnover,strain_unbinding", list(itertools.product((True, False), repeat=3)))
+def test_implicit_stage_solves_match_dense(diffusion, turnover, strain_unbinding, bc, rng):
+    """The stage solves (state, tangent block, tangent block truncated to a subsystem) against dense
+    solves of (I - hg J_I) and (I - hg P J_I P) (P the subsystem's 0/1 diagonal), for the implicit
+    part's effect combinations: banded (diffusion), diagonal (turnover only), identity (neither)."""
+    n = 16
+    flags = dict(diffusion=diffusion, turnover=turnover, strain_unbinding=strain_unbinding)
+    system = get_system("elastomer", dict(n=n, length=6.0, bc=bc, **flags))
+    kern, p, hg = system.kernels, system.kernels.params, 0.3
+    r = _state(system, rng)
+    y = np.empty(2 * n)
+    kern.implicit_solve(r, p, hg, y)
+    # eps is unchanged and the rho rows solve (I - hg J_I(y)) y = r: J_I is linear in rho at fixed eps
+    J_I = np.empty((2 * n, 2 * n))
+    kern.implicit_tangent(y, p, np.eye(2 * n), J_I)
+    rates = np.empty(2 * n)
+    kern.implicit(y, p, rates)
+    np.testing.assert_allclose(y - hg * rates, r, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(y[:n], r[:n], rtol=0, atol=0)
+    P = np.diag(site_mask(n, 2, np.arange(3, 9)))
+    for mask, M in ((np.zeros(0), np.eye(2 * n) - hg * J_I), (np.diag(P).copy(), np.eye(2 * n) - hg * P @ J_I @ P)):
+        R = rng.standard_normal((2 * n, 3))
+        if mask.size:
+            R = P @ R
+        out = np.empty_like(R)
+        kern.implicit_solve_tangent(y, p, hg, R, out, mask)
+        np.testing.assert_allclose(out, np.linalg.solve(M, R), rtol=1e-11, atol=1e-12, err_msg=str(flags))
 
 
 @pytest.mark.parametrize("bc", ["periodic", "no-flux"])

@@ -654,15 +654,34 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
     @kernel
     def implicit_factor(kap, p, hg, keep):
         """Factors of (1 + hg kappa) - hg D G, the rho block of each stage solve
-        (truncated to the cells where ``keep`` is 1, if ``keep`` is not empty)."""
+        (truncated to the cells where ``keep`` is 1, if ``keep`` is not empty).
+
+        Without diffusion the block is diagonal and is factored as a band of
+        half-width 0 (no banded sweep, no corner correction); without
+        diffusion and turnover it is the identity: not factored, and
+        :func:`rho_solve_rows` / :func:`rho_solve_vector` leave the rho rows as they are.
+        """
         n = kap.size
-        g = _stencils(p)[2]
+        if not (diffusion or turnover):
+            return np.zeros((0, 1)), np.zeros((0, 0)), np.zeros((0, 0))
         d = np.ones(n)
         if turnover:
             for i in range(n):
                 d[i] = 1.0 + hg * kap[i]
-        scale = -hg * p[8] if diffusion else 0.0
-        return factor(d, scale, g, keep)
+        if diffusion:
+            return factor(d, -hg * p[8], _stencils(p)[2], keep)
+        return factor(d, 0.0, np.zeros(1), keep)
+
+    @kernel
+    def rho_solve_rows(lu, z, ck, B, r0):
+        """The rho block's stage solve on rows [r0, r0 + n) of B, with the factors of implicit_factor."""
+        if diffusion or turnover:
+            cyclic_banded_solve_rows(lu, z, ck, B, r0)
+
+    @kernel
+    def rho_solve_vector(lu, z, ck, b):
+        if diffusion or turnover:
+            cyclic_banded_solve_vector(lu, z, ck, b)
 
     @kernel
     def tangent_stage_solve(Y, p, hg, kap, lu, z, ck, R, out):
@@ -679,7 +698,7 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
                     out[n + i, j] = R[n + i, j] - cf * R[i, j]
         else:
             _copy(Of[n * k:], Rf[n * k:], n * k)
-        cyclic_banded_solve_rows(lu, z, ck, out, n)
+        rho_solve_rows(lu, z, ck, out, n)
 
     @kernel
     def state_stage_solve(r, p, hg, out):
@@ -691,7 +710,7 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
         lu, z, ck = implicit_factor(kap, p, hg, np.zeros(0))
         for i in range(2 * n):
             out[i] = r[i]
-        cyclic_banded_solve_vector(lu, z, ck, out[n:])
+        rho_solve_vector(lu, z, ck, out[n:])
         return kap, lu, z, ck
 
     @kernel
