@@ -18,6 +18,7 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,8 +55,10 @@ class LinearFit:
     n: int
 
     def to_dict(self) -> dict:
-        return {"slope": self.slope, "slope_stderr": self.slope_stderr, "intercept": self.intercept,
-                "intercept_stderr": self.intercept_stderr, "r2": self.r2, "n": self.n}
+        """As JSON: an error that is undefined (two points: ``nan``) is None, never NaN."""
+        finite = lambda v: v if math.isfinite(v) else None  # noqa: E731
+        return {"slope": self.slope, "slope_stderr": finite(self.slope_stderr), "intercept": self.intercept,
+                "intercept_stderr": finite(self.intercept_stderr), "r2": self.r2, "n": self.n}
 
 
 def linear_fit(x, y) -> LinearFit:

@@ -5,9 +5,9 @@ steps with 16 tangent vectors and of state-only steps, with all effects on
 and with each effect off in turn; and, since an effect that acts cell by
 cell (saturation, mesh feedback) saves less than the scatter of a whole
 step, the same for the part of the step each effect lives in: the explicit
-evaluation (F_E, J_E V and tr J at one state) and the stage solve (state and
-tangent vectors, one factorisation), each called repeatedly at one fixed
-state.
+evaluation (F_E, J_E V and tr J at one state), the stage solve (state and
+tangent vectors, one factorisation) and the pointwise stress (sigma0 and its
+partial derivatives), each called repeatedly at one fixed state.
 
 The variants are timed interleaved: every round times each of them once
 (``steps`` steps, in an order rotated from round to round) and divides by
@@ -104,9 +104,11 @@ def variants():
 
 
 def part_timers(overrides, k):
-    """Timers of the two parts of an IMEX step, each called at one fixed state (nothing evolves):
-    the explicit evaluation (F_E, J_E V and tr J: viscosity, saturation, mesh feedback, advection)
-    and the stage solve of the state and the k vectors (diffusion, turnover, strain unbinding)."""
+    """Timers of parts of an IMEX step, each called at one fixed state (nothing evolves): the
+    explicit evaluation (F_E, J_E V and tr J: viscosity, saturation, mesh feedback, advection), the
+    stage solve of the state and the k vectors (diffusion, turnover, strain unbinding) and, for
+    k = 0, the pointwise stress sigma0 and its partial derivatives (saturation, mesh feedback; ten
+    calls per timed call)."""
     scene = load_scene("kymchaos", overrides)
     kernels = scene.system.kernels
     fused_explicit = FUSED_EXPLICIT[kernels.explicit_tangent]
@@ -129,13 +131,24 @@ def part_timers(overrides, k):
                 state_solve(y, p, hg, out)
         return out[0]
 
+    stress = captured(captured(fused_explicit, "state_part"), "stress0_partials")
+
+    def stress_loop(y, p, reps):
+        n = y.size // 2
+        s0, de, dr = np.empty(n), np.empty(n), np.empty(n)
+        for _ in range(reps):
+            stress(y[:n], y[n:], p, s0, de, dr)
+        return s0[0]
+
     explicit_loop, solve_loop = compile_closure(explicit_loop), compile_closure(solve_loop)
+    stress_loop = compile_closure(stress_loop)
     rng = np.random.default_rng(0)
     y = scene.system.initial_state(rng)
     V = np.ascontiguousarray(np.linalg.qr(rng.standard_normal((y.size, k)))[0]) if k else np.zeros((y.size, 0))
     p, hg = kernels.params, GAMMA * 1e-4
     explicit_loop(y, p, V, 1)
     solve_loop(y, p, hg, V, 1)
+    stress_loop(y, p, 1)
 
     def timed(call):
         def run(reps):
@@ -144,8 +157,16 @@ def part_timers(overrides, k):
             return (time.perf_counter() - t0) / reps
         return run
 
-    return (timed(lambda reps: explicit_loop(y, p, V, reps)),
-            timed(lambda reps: solve_loop(y, p, hg, V, reps)))
+    timers = {"explicit evaluation": timed(lambda reps: explicit_loop(y, p, V, reps)),
+              "stage solve": timed(lambda reps: solve_loop(y, p, hg, V, reps))}
+    if k == 0:  # the stress does not see the tangent vectors
+        timers["pointwise stress"] = timed(lambda reps: stress_loop(y, p, 10 * reps))
+    return timers
+
+
+def captured(fn, name):
+    """The function ``fn`` (a kernel closure) calls as ``name``."""
+    return fn.__closure__[fn.__code__.co_freevars.index(name)].cell_contents
 
 
 def main():
@@ -162,8 +183,8 @@ def main():
     if not args.no_parts:
         for k, calls in ((0, 2000), (16, 1000)):
             timers = {name: part_timers(overrides, k) for name, overrides in variants()}
-            for i, part in enumerate(("explicit evaluation", "stage solve")):
-                runs = {name: pair[i] for name, pair in timers.items()}
+            for part in timers["all on"]:
+                runs = {name: parts[part] for name, parts in timers.items()}
                 report[f"{part}, tangent vectors = {k}"] = interleaved(runs, calls, args.rounds)
     text = json.dumps(report, indent=1)
     print(text)

@@ -18,9 +18,11 @@ References
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -42,6 +44,7 @@ class ScalingResult:
     spectra: list = field(default_factory=list)   # SpectrumResult per length
     fits: dict = field(default_factory=dict)       # measure -> LinearFit or None
     wall_s: float = 0.0
+    reused: list = field(default_factory=list)     # lengths taken from an existing out file, not recomputed
 
     def measures(self) -> dict:
         return {m: [getattr(r, m) if m != "max_exponent" else float(r.exponents[0]) for r in self.spectra]
@@ -61,6 +64,7 @@ class ScalingResult:
                          "exponents": r.exponents.tolist()} for L, r in zip(self.lengths, self.spectra)],
             "numerics": [r.numerics for r in self.spectra],
             "wall_s": self.wall_s,
+            "reused": self.reused,
         }
 
 
@@ -80,7 +84,7 @@ def _parse_lengths(lengths) -> list[float]:
 
 def size_scaling(target: str, params: dict | None = None, *, lengths, exponents: int | None = None,
                  fraction: float | None = None, progress=None, scheduler=None, workers: int | None = None,
-                 **numerics) -> ScalingResult:
+                 out=None, **numerics) -> ScalingResult:
     """Spectra of ``target`` at each length (fixed grid spacing) and fits against length.
 
     Parameters
@@ -105,17 +109,26 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
         Without ``scheduler`` and ``workers`` the lengths run one after
         another in this process (the default). The result is the same either
         way (same seeds, same numerics).
+    out : path, optional
+        HDF5 file (:func:`stchaos.io.write_scaling`) rewritten after every
+        length, so that a killed or failed run keeps the lengths it finished.
+        If it exists, it must hold a run with the same settings (lengths may
+        differ): its complete lengths are reused, not recomputed, so a rerun
+        resumes and more lengths extend it.
     **numerics
         dt, t_transient, t_align, t_total, qr_every, seed, tol, scheme.
 
     Raises
     ------
     InputError
-        Bad lengths, parameters or numerics (all checked before computing).
+        Bad lengths, parameters or numerics, or an ``out`` file of another
+        run (all checked before computing).
     IntegrationError
-        A length blew up (on a cluster the message names the length).
+        A length blew up (the message names the length, and ``out`` where
+        the lengths before it are kept).
     """
-    from .api import lyapunov_spectrum, resolve_target
+    from . import io
+    from .api import resolve_target
 
     start = time.perf_counter()
     lengths = _parse_lengths(lengths)
@@ -130,7 +143,6 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
     if "length" not in system.values or "n" not in system.values:
         raise InputError(f"{target} has no length and n parameters to scale")
     dx = system.values["length"] / system.values["n"]
-    result = ScalingResult(target=target, lengths=lengths, grid_points=[])
     plan = []  # (L, n, overrides, k) per length, all checked before anything is computed
     for L in lengths:
         n = max(8, int(round(L / dx)))
@@ -140,15 +152,16 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
         if k > sys_L.kernels.tangent_dim:
             raise InputError(f"{k} exponents asked at length {L:g}, but its tangent dimension is {sys_L.kernels.tangent_dim}")
         plan.append((L, n, sized, k))
+    settings = _settings(target, params, exponents, fraction, numerics)
+    done = _reusable(out, settings, plan) if out is not None else {}
+    record = _Record(target, out, settings, done)
+    todo = [entry for entry in plan if entry[0] not in done]
     if scheduler is None and workers is None:
-        for i, (L, n, sized, k) in enumerate(plan):
-            stage = (lambda phase, done, total, i=i: progress(f"L={lengths[i]:g} {phase}", done, total)) if progress else None
-            res = lyapunov_spectrum(target, sized, exponents=k, progress=stage, **numerics)
-            result.grid_points.append(n)
-            result.spectra.append(res)
+        _in_process(target, todo, numerics, progress, record)
     else:
-        result.spectra = _on_cluster(target, plan, numerics, scheduler, workers, progress)
-        result.grid_points = [n for _, n, _, _ in plan]
+        _on_cluster(target, todo, numerics, scheduler, workers, progress, record)
+    result = record.result()
+    result.reused = sorted(done)
     meas = result.measures()
     for m in MEASURES:
         values = meas[m]
@@ -157,11 +170,93 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
         else:
             result.fits[m] = linear_fit(lengths, values)
     result.wall_s = time.perf_counter() - start
+    if out is not None:
+        io.write_scaling(out, result, settings, "complete")
     return result
 
 
-def _on_cluster(target, plan, numerics, scheduler, workers, progress) -> list:
-    """The lengths of ``plan`` as sweep points on a dask cluster; their SpectrumResults in order."""
+def _settings(target, params, exponents, fraction, numerics) -> dict:
+    """What every length of a run shares, as JSON values (compared on resume)."""
+    shared = {"target": target, "params": params, "exponents": exponents, "fraction": fraction,
+              "numerics": {k: v for k, v in numerics.items() if v is not None}}
+    return json.loads(json.dumps(shared, default=str))
+
+
+def _reusable(out, settings, plan) -> dict:
+    """The complete lengths of an existing ``out`` file that this run would compute the same way."""
+    from . import io
+
+    io.check_writable(out)
+    if not Path(out).exists():
+        return {}
+    old, done = io.read_scaling(out)
+    if old != settings:
+        diff = ", ".join(f"{key}: {old.get(key)!r} there, {settings[key]!r} now"
+                         for key in settings if old.get(key) != settings[key])
+        raise InputError(f"{out} holds a scaling run with other settings ({diff}); give another --out "
+                         "or the same settings to resume it")
+    sizes = {L: (n, k) for L, n, _, k in plan}
+    return {L: entry for L, entry in done.items()
+            if L in sizes and sizes[L] == (entry[0], entry[1].exponents.size)}
+
+
+class _Record:
+    """The lengths done so far, written to ``out`` (if any) after each one."""
+
+    def __init__(self, target, out, settings, done):
+        self.target, self.out, self.settings = target, out, settings
+        self.done = dict(done)  # length -> (n, SpectrumResult)
+
+    def result(self) -> ScalingResult:
+        lengths = sorted(self.done)
+        return ScalingResult(target=self.target, lengths=lengths, grid_points=[self.done[L][0] for L in lengths],
+                             spectra=[self.done[L][1] for L in lengths])
+
+    def add(self, L, n, res) -> None:
+        self.done[L] = (n, res)
+        self._write("running")
+
+    def failed(self, L, n, err):
+        """The IntegrationError to raise for length ``L``, after writing what was computed."""
+        from .errors import IntegrationError
+
+        message = f"length {L:g}: {err}"
+        if self.out is not None:
+            partial = getattr(err, "partial", None)
+            self._write(f"failed: {message}", None if partial is None else (L, n, partial))
+            kept = len(self.done)
+            message += f"; the {kept} length{'s' if kept != 1 else ''} computed before {'are' if kept != 1 else 'is'} in {self.out}"
+        new = IntegrationError(message, getattr(err, "time", math.nan), getattr(err, "completed", 0))
+        new.partial = getattr(err, "partial", None)
+        return new
+
+    def _write(self, status, failed=None):
+        from . import io
+
+        if self.out is None:
+            return
+        result = self.result()
+        if len(result.lengths) >= 2 and all(v is not None for v in result.measures()["kaplan_yorke_dimension"]):
+            result.fits = {m: linear_fit(result.lengths, v) for m, v in result.measures().items()}
+        io.write_scaling(self.out, result, self.settings, status, failed)
+
+
+def _in_process(target, plan, numerics, progress, record) -> None:
+    """The lengths of ``plan`` one after another in this process."""
+    from .api import lyapunov_spectrum
+    from .errors import IntegrationError
+
+    for L, n, sized, k in plan:
+        stage = (lambda phase, done, total, L=L: progress(f"L={L:g} {phase}", done, total)) if progress else None
+        try:
+            res = lyapunov_spectrum(target, sized, exponents=k, progress=stage, **numerics)
+        except IntegrationError as err:
+            raise record.failed(L, n, err) from None
+        record.add(L, n, res)
+
+
+def _on_cluster(target, plan, numerics, scheduler, workers, progress, record) -> None:
+    """The lengths of ``plan`` as sweep points on a dask cluster, recorded as each finishes."""
     from solvers.steppers import IntegrationError
 
     from .sweep import PointTask, check_cluster, check_point, run_points
@@ -177,17 +272,23 @@ def _on_cluster(target, plan, numerics, scheduler, workers, progress) -> list:
         except InputError as err:
             raise InputError(f"length {L:g}: {err}") from None
         tasks.append(task)
+
+    def finished(index, outcome):
+        if outcome.status == "complete":
+            L, n, _, _ = plan[index]
+            record.add(L, n, outcome.result)
+
     outcomes = run_points(target, tasks, measure="spectrum", scheduler=scheduler, workers=workers,
-                          progress=(lambda phase, done, total: progress("lengths", done, total)) if progress else None)
-    for (L, _, _, _), outcome in zip(plan, outcomes):
+                          progress=(lambda phase, done, total: progress("lengths", done, total)) if progress else None,
+                          on_outcome=finished)
+    for (L, n, _, _), outcome in zip(plan, outcomes):
         if outcome.status != "complete":
-            message = f"length {L:g}: {outcome.message}"
             if outcome.error_type == "IntegrationError":
-                raise IntegrationError(message, math.nan, 0)
+                raise record.failed(L, n, IntegrationError(outcome.message, math.nan, 0))
+            message = f"length {L:g}: {outcome.message}"
             if outcome.error_type == "InputError":
                 raise InputError(message)
             raise RuntimeError(message)
-    return [outcome.result for outcome in outcomes]
 
 
 def plot_scaling(result: ScalingResult, path) -> None:

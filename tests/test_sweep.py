@@ -279,17 +279,23 @@ def test_simulate_sweep_writes_the_simulation_layout(tmp_path, cluster_address):
         assert g["parameters"].attrs["n"] == 32
 
 
-def test_size_scaling_on_a_cluster_equals_the_sequential_run(cluster_address):
+def test_size_scaling_on_a_cluster_equals_the_sequential_run(cluster_address, tmp_path):
     from stchaos.scaling import size_scaling
 
     kw = dict(lengths=[16, 22], exponents=3, t_total=30.0, t_transient=5.0, t_align=5.0)
     seq = size_scaling("ks", **kw)
     seen = []
-    dist = size_scaling("ks", scheduler=cluster_address, progress=lambda *a: seen.append(a), **kw)
+    out = tmp_path / "scaling.h5"
+    dist = size_scaling("ks", scheduler=cluster_address, progress=lambda *a: seen.append(a), out=out, **kw)
     assert dist.grid_points == seq.grid_points == [93, 128]
     for a, b in zip(seq.spectra, dist.spectra):
         np.testing.assert_array_equal(a.exponents, b.exponents)
     assert seen[-1] == ("lengths", 2, 2)
+    # the cluster's file is resumed in process: nothing recomputed, the same spectra
+    again = size_scaling("ks", out=out, **kw)
+    assert again.reused == [16.0, 22.0]
+    for a, b in zip(seq.spectra, again.spectra):
+        np.testing.assert_array_equal(a.exponents, b.exponents)
     with pytest.raises(InputError, match="has its own"):
         size_scaling("ks", scheduler=cluster_address, workers=2, **kw)
 

@@ -1,6 +1,7 @@
 """``stchaos scaling TARGET --lengths L1,L2,...``: spectra against system length, with fits."""
 
 import json
+import sys
 
 from .common import Progress, finite_float, parse_set
 
@@ -24,7 +25,9 @@ def register(sub):
     p.add_argument("--workers", type=int, metavar="N", help="run the lengths on a local dask cluster of N workers")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run the lengths on an existing dask cluster")
     p.add_argument("--plot", metavar="FILE.png", help="fits and density collapse")
-    p.add_argument("--out", metavar="FILE.h5", help="every spectrum and the summary")
+    p.add_argument("--out", metavar="FILE.h5",
+                   help="every spectrum and the summary, rewritten after each length; if FILE exists with the "
+                        "same settings its lengths are reused (a rerun resumes, more lengths extend it)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -34,21 +37,21 @@ def run(args) -> int:
     from .. import io
     from ..scaling import plot_scaling, size_scaling
 
-    for path in (args.plot, args.out):
-        if path:
-            io.check_writable(path)
+    if args.plot:
+        io.check_writable(args.plot)
     progress = Progress.for_args(args)
     try:
         res = size_scaling(args.target, parse_set(args.set), lengths=args.lengths, exponents=args.exponents,
                            fraction=args.fraction, dt=args.dt, t_transient=args.t_transient,
                            t_align=args.t_align, t_total=args.t_total, seed=args.seed, progress=progress,
-                           workers=args.workers, scheduler=args.scheduler)
+                           workers=args.workers, scheduler=args.scheduler, out=args.out)
     finally:
         progress.close()
+    if res.reused:
+        print(f"reused {len(res.reused)} length(s) from {args.out}: {', '.join(f'{v:g}' for v in res.reused)}",
+              file=sys.stderr)
     if args.plot:
         plot_scaling(res, args.plot)
-    if args.out:
-        io.write_scaling(args.out, res)
     d = res.to_dict()
     if args.json:
         print(json.dumps(d))
@@ -63,6 +66,7 @@ def run(args) -> int:
         if fit is None:
             print(f"{m}: no fit (Kaplan-Yorke dimension beyond the computed exponents: use more)")
         else:
-            print(f"{m}: slope {fit['slope']:.4g} ± {fit['slope_stderr']:.2g} per unit length, "
+            err = "(no error from two lengths)" if fit["slope_stderr"] is None else f"± {fit['slope_stderr']:.2g}"
+            print(f"{m}: slope {fit['slope']:.4g} {err} per unit length, "
                   f"intercept {fit['intercept']:.3g}, r² = {fit['r2']:.4f}")
     return 0
