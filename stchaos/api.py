@@ -150,8 +150,13 @@ def _positive_time(name, value):
 
 
 def resolve_numerics(system: System, *, scheme=None, dt=None, exponents=None, t_transient=None,
-                     t_align=None, t_total=None, qr_every=None, scene: dict | None = None) -> dict:
-    """Fill in the numerics: user choice, else the scene's, else the system's default."""
+                     t_align=None, t_total=None, qr_every=None, scene: dict | None = None,
+                     spectrum: bool = True) -> dict:
+    """Fill in the numerics: user choice, else the scene's, else the system's default.
+
+    ``spectrum=False`` (a simulation) leaves out the check that ``t_total``
+    holds at least 4 QR intervals, which only an averaged spectrum needs.
+    """
     spec = system.spec
     num = spec.numerics
     scene = scene or {}
@@ -184,7 +189,7 @@ def resolve_numerics(system: System, *, scheme=None, dt=None, exponents=None, t_
     if int(qr_every) != qr_every or qr_every < 1:
         raise InputError(f"qr-every must be a positive integer number of steps, got {qr_every}")
     tau = qr_every * dt
-    if t_total < 4 * tau:
+    if spectrum and t_total < 4 * tau:
         raise InputError(
             f"t-total {t_total:g} is shorter than 4 QR intervals of {tau:g}; use --t-total {4 * tau:g} or more"
         )

@@ -121,7 +121,7 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
 
     start = time.perf_counter()
     system, scene_num, scene_name = resolve_target(target, params)
-    num = resolve_numerics(system, scheme=scheme, dt=dt, t_total=t_total, scene=scene_num)
+    num = resolve_numerics(system, scheme=scheme, dt=dt, t_total=t_total, scene=scene_num, spectrum=False)
     save_every = scene_num.get("save_every", 1.0) if save_every is None else float(save_every)
     seed = scene_num.get("seed", 0) if seed is None else int(seed)
     if not (math.isfinite(save_every) and save_every > 0):

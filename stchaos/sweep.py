@@ -189,7 +189,8 @@ def check_point(target, params: dict, numerics: dict, measure: str = "spectrum")
         check_phase_numerics(system, scene_num, numerics)
         return system, scene_num
     keys = ("scheme", "dt", "exponents", "t_transient", "t_align", "t_total", "qr_every")
-    num = resolve_numerics(system, scene=scene_num, **{k: numerics.get(k) for k in keys if k in NUMERICS_OF[measure]})
+    num = resolve_numerics(system, scene=scene_num, spectrum=measure == "spectrum",
+                           **{k: numerics.get(k) for k in keys if k in NUMERICS_OF[measure]})
     if numerics.get("seed") is not None:
         _canonical_numeric("seed", numerics["seed"])
     if numerics.get("tol") is not None and not float(numerics["tol"]) > 0:

@@ -169,3 +169,16 @@ def test_continue_from_the_last_frame_of_a_simulation(tmp_path, capsys):
     assert len(json.loads(capsys.readouterr().out)["exponents"]) == 2
     proc = _run("spectrum", "segregated", "--set", "n=16", "--initial", str(first), timeout=300)
     assert proc.returncode == 2 and "64 values" in proc.stderr
+
+
+def test_short_simulation_needs_no_qr_intervals(tmp_path, capsys):
+    """A simulation shorter than the 4 QR intervals a spectrum needs is a valid run (it used to be
+    refused with the spectrum's message)."""
+    out = tmp_path / "short.h5"
+    assert main(["simulate", "lorenz63", "--t-total", "0.1", "--save-every", "0.01", "--out", str(out),
+                 "--quiet"]) == 0
+    with h5py.File(out) as f:
+        assert f.attrs["status"] == "complete" and f["t"][-1] == pytest.approx(0.1)
+    capsys.readouterr()
+    assert main(["spectrum", "lorenz63", "--t-total", "0.1"]) == 2
+    assert "shorter than 4 QR intervals" in capsys.readouterr().err

@@ -20,6 +20,20 @@ def finite_float(text):
     return value
 
 
+def add_grid_arguments(p, vary_help: str) -> None:
+    """The options every command on the sweep machinery shares: the grid (--vary, --set), where it runs
+    (--scheduler, --workers) and its resumable file (--out, --retry-failed)."""
+    p.add_argument("--vary", action="append", required=True, metavar="NAME=START:STOP:STEP|V1,V2,...",
+                   help=vary_help)
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="fix another parameter (repeatable)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="use the existing dask cluster at ADDRESS "
+                                                          "(e.g. tcp://HOST:8786) instead of a local one")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of the local cluster (default: the cores, at most one per point)")
+    p.add_argument("--out", required=True, metavar="FILE.h5", help="the sweep file (one group per point)")
+    p.add_argument("--retry-failed", action="store_true", help="compute again the points stored as failed")
+
+
 def parse_set(items) -> dict:
     """``["a=1", "b=x"]`` -> ``{"a": "1", "b": "x"}`` (values stay strings)."""
     out = {}

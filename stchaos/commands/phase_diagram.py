@@ -13,7 +13,7 @@ finished points stay in the file and a rerun skips them).
 import json
 import sys
 
-from .common import Progress, finite_float, parse_set
+from .common import Progress, add_grid_arguments, finite_float, parse_set
 
 
 def register(sub):
@@ -25,17 +25,9 @@ def register(sub):
                     "in a co-moving frame (shape, speed, spatial period, domains), compute a short Lyapunov "
                     "spectrum for time-dependent states, and classify each point by documented rules.")
     p.add_argument("target", help="elastomer scene name or .toml path (see 'stchaos scenes')")
-    p.add_argument("--vary", action="append", required=True, metavar="NAME=START:STOP:STEP|V1,V2,...",
-                   help="a parameter and its values, STOP included when on the grid; repeat for a grid over "
-                        "several (the first varies slowest and is the x axis of --plot)")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="fix another parameter (repeatable)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="use the existing dask cluster at ADDRESS "
-                                                          "(e.g. tcp://HOST:8786) instead of a local one")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="worker processes of the local cluster (default: the cores, at most one per point)")
-    p.add_argument("--out", required=True, metavar="FILE.h5", help="the sweep file (one group per point)")
+    add_grid_arguments(p, "a parameter and its values, STOP included when on the grid; repeat for a grid over "
+                          "several (the first varies slowest and is the x axis of --plot)")
     p.add_argument("--plot", metavar="FILE.png", help="draw the diagram (one or two varied parameters)")
-    p.add_argument("--retry-failed", action="store_true", help="compute again the points stored as failed")
     p.add_argument("--reclassify", action="store_true",
                    help="classify the stored points again with the current rules (from their stored windows and "
                         "exponents, no new simulation)")

@@ -10,7 +10,7 @@ how many); 2 for a user error (nothing is started); 130 when interrupted
 import json
 import sys
 
-from .common import Progress, finite_float, fmt, parse_set
+from .common import Progress, add_grid_arguments, finite_float, fmt, parse_set
 
 MEASURES = ("spectrum", "simulate")
 
@@ -23,18 +23,10 @@ def register(sub):
                     "existing cluster with --scheduler). Results go into one HDF5 file, one group per point, "
                     "written as points finish; rerunning the same command skips the points already there.")
     p.add_argument("target", help="scene name, scene .toml path or system name (see 'stchaos scenes', 'stchaos systems')")
-    p.add_argument("--vary", action="append", required=True, metavar="NAME=START:STOP:STEP|V1,V2,...",
-                   help="a parameter (or numerics option such as dt, seed) and its values, STOP included when on "
-                        "the grid; repeat for a grid over several (the first varies slowest)")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="fix another parameter (repeatable)")
+    add_grid_arguments(p, "a parameter (or numerics option such as dt, seed) and its values, STOP included when "
+                          "on the grid; repeat for a grid over several (the first varies slowest)")
     p.add_argument("--measure", choices=MEASURES, default="spectrum",
                    help="what each point computes (default: spectrum)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="use the existing dask cluster at ADDRESS "
-                                                          "(e.g. tcp://HOST:8786) instead of a local one")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="worker processes of the local cluster (default: the cores, at most one per point)")
-    p.add_argument("--out", required=True, metavar="FILE.h5", help="the sweep file (one group per point)")
-    p.add_argument("--retry-failed", action="store_true", help="compute again the points stored as failed")
     p.add_argument("--exponents", type=int, metavar="K", help="spectrum: number of leading exponents")
     p.add_argument("--dt", type=finite_float, help="time step")
     p.add_argument("--scheme", help="time stepper (default: the system's or scene's)")
