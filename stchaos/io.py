@@ -14,7 +14,11 @@ Layout of a spectrum file (``stchaos spectrum --out``)::
 Layout of a simulation file (``stchaos simulate --out``)::
 
     /                       attrs: kind="simulation", system, scene, status,
-                                   save_every, stchaos_version, created
+                                   save_every, stchaos_version, created,
+                                   resolution_json (grid systems: per field, from
+                                   which time its grid resolved it and the largest
+                                   share of its variance at the grid's shortest
+                                   wavelengths after that; analysis.resolution)
     /parameters, /numerics  attrs: every setting
     /t                      (n_saved,)     times of the frames
     /x                      (n,)           cell centres
@@ -121,6 +125,8 @@ def write_simulation(path, sim) -> Path:
         f.attrs["wall_s"] = sim.wall_s
         if sim.settings:
             f.attrs["settings_json"] = json.dumps(sim.settings)
+        if sim.resolution:
+            f.attrs["resolution_json"] = json.dumps(sim.resolution, allow_nan=False)
         f.attrs["stchaos_version"] = __version__
         f.attrs["created"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
         _write_settings(f, sim.parameters, sim.numerics)

@@ -39,6 +39,17 @@ class Simulation:
     status: str = "running"
     wall_s: float = 0.0
     settings: dict = field(default_factory=dict)  # how to rebuild the run (for --resume)
+    #: per field of a grid system: {"resolved_from": first time its grid resolved it (None: not yet),
+    #: "lost_at": first time after that it was not, "worst": largest grid tail fraction after
+    #: resolved_from, "t_worst", "last": that of the last frame}
+    resolution: dict = field(default_factory=dict)
+
+    def lost_resolution(self) -> dict:
+        """Fields that were resolved and later were not (tail fraction above UNDER_RESOLVED): name -> record."""
+        from analysis.resolution import UNDER_RESOLVED
+
+        return {name: r for name, r in self.resolution.items()
+                if r["resolved_from"] is not None and r["worst"] > UNDER_RESOLVED}
 
     def fields(self) -> dict:
         """name -> array (n_saved, n)."""
@@ -49,6 +60,32 @@ class Simulation:
 def _field_names(system) -> tuple:
     return ("eps", "rho") if system.name == "elastomer" else ("u",) if system.kernels.n_fields == 1 else tuple(
         f"field{i}" for i in range(system.kernels.n_fields))
+
+
+def _track_resolution(sim, system, frame, t) -> None:
+    """Update ``sim.resolution`` with one saved frame (grid systems only; see analysis.resolution).
+
+    The initial noise is not resolved by any grid; a field counts from the first frame its grid
+    resolves, and what matters is whether it stays resolved.
+    """
+    from analysis.resolution import UNDER_RESOLVED, grid_tail_fraction
+
+    if not system.spec.grid_fields:
+        return
+    bc = system.values.get("bc", "periodic")
+    for name, values in zip(sim.field_names, frame):
+        tail = grid_tail_fraction(values, bc)
+        r = sim.resolution.setdefault(name, {"resolved_from": None, "lost_at": None, "worst": 0.0, "t_worst": None,
+                                             "last": tail})
+        r["last"] = tail
+        if r["resolved_from"] is None:
+            if tail <= UNDER_RESOLVED:
+                r["resolved_from"] = t
+            continue
+        if tail > UNDER_RESOLVED and r["lost_at"] is None:
+            r["lost_at"] = t
+        if tail > r["worst"]:
+            r["worst"], r["t_worst"] = tail, t
 
 
 def _grid(system) -> np.ndarray:
@@ -153,6 +190,8 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
         sim.times, sim.frames = list(resume_frames[0]), [np.asarray(f) for f in resume_frames[1]]
         first = len(sim.times) - 1
         y = np.array(sim.frames[-1], dtype=np.float64).ravel()  # a copy: the frame itself stays
+    for t_saved, frame in zip(sim.times, sim.frames):
+        _track_resolution(sim, system, frame, t_saved)
     last_write = time.perf_counter()
     for i in range(first, n_saves):
         previous = y.copy()
@@ -169,6 +208,7 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
             raise err
         sim.times.append((i + 1) * save_every)
         sim.frames.append(y.reshape(nf, -1).copy())
+        _track_resolution(sim, system, sim.frames[-1], sim.times[-1])
         if progress:
             progress("simulate", (i + 1) * save_every, n_saves * save_every)
         if out is not None and time.perf_counter() - last_write > checkpoint_every:

@@ -182,3 +182,28 @@ def test_short_simulation_needs_no_qr_intervals(tmp_path, capsys):
     capsys.readouterr()
     assert main(["spectrum", "lorenz63", "--t-total", "0.1"]) == 2
     assert "shorter than 4 QR intervals" in capsys.readouterr().err
+
+
+def test_a_grid_that_loses_resolution_is_flagged(tmp_path, capsys):
+    """The kymchaos parameters at n = 64 (dx 0.47) run into grid-scale compression (|eps| in the
+    hundreds by t = 40, negative myosin): the run is finite, so only the resolution check says
+    that it is wrong; at the scene's n = 256 nothing is flagged (analysis.resolution)."""
+    coarse = tmp_path / "coarse.h5"
+    assert main(["simulate", "kymchaos", "--set", "n=64", "--t-total", "40", "--save-every", "1",
+                 "--out", str(coarse), "--quiet", "--json"]) == 0
+    captured = capsys.readouterr()
+    warnings = [line for line in captured.err.splitlines() if "not resolved by the grid (n = 64)" in line]
+    assert warnings and all("--set n=128" in line for line in warnings)
+    summary = json.loads(captured.out)
+    lost = [name for name, r in summary["resolution"].items() if r["lost_at"] is not None]
+    assert lost and all(summary["resolution"][name]["worst"] > 0.05 for name in lost)
+    with h5py.File(coarse) as f:
+        assert json.loads(f.attrs["resolution_json"]) == summary["resolution"]
+    fine = tmp_path / "fine.h5"
+    assert main(["simulate", "kymchaos", "--t-total", "20", "--save-every", "1", "--out", str(fine),
+                 "--quiet", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "not resolved" not in captured.err
+    resolution = json.loads(captured.out)["resolution"]
+    assert all(r["resolved_from"] is not None and r["lost_at"] is None and r["worst"] < 0.005
+               for r in resolution.values())

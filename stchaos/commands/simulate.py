@@ -1,6 +1,7 @@
 """``stchaos simulate SCENE --out FILE.h5``: fields saved as the run goes."""
 
 import json
+import sys
 
 from .common import Progress, finite_float, parse_set
 
@@ -55,7 +56,14 @@ def run(args) -> int:
         "numerics": sim.numerics,
         "fields": {name: {"min": float(a.min()), "max": float(a.max()), "mean_last": float(a[-1].mean())}
                    for name, a in fields.items()},
+        "resolution": sim.resolution,
     }
+    n = sim.parameters.get("n")
+    for name, r in sim.lost_resolution().items():
+        print(f"stchaos simulate: warning: {name} is not resolved by the grid (n = {n}) from t = {r['lost_at']:g}: "
+              f"up to {100 * r['worst']:.0f} % of its variance in the upper half of the wavenumbers (t = "
+              f"{r['t_worst']:g}; the named scenes stay below 0.2 %); refine the grid (--set n={2 * n})",
+              file=sys.stderr)
     if args.json:
         print(json.dumps(summary))
     else:

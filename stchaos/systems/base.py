@@ -109,6 +109,9 @@ class SystemSpec:
     jacobian_reference: Callable[[np.ndarray, dict], np.ndarray]
     schemes: tuple[str, ...] = ("rk4",)
     references: str = ""
+    #: the state is fields on a 1-D grid of a PDE (n cells each), whose resolution can be checked
+    #: (:mod:`analysis.resolution`); False for ODEs, maps and lattices of coupled sites
+    grid_fields: bool = False
 
     def defaults(self) -> dict:
         return {p.name: p.default for p in self.params}

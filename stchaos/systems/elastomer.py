@@ -897,6 +897,7 @@ def _initial(v, rng):
 
 SPEC = SystemSpec(
     name="elastomer",
+    grid_fields=True,
     description="renewable active elastomer (strain eps, bound myosin rho), 1D finite differences, periodic or no-flux",
     kind="flow",
     params=(

@@ -164,6 +164,7 @@ def _initial(v, rng):
 
 SPEC = SystemSpec(
     name="ks",
+    grid_fields=True,
     description="Kuramoto-Sivashinsky u_t = -u u_x - u_xx - u_xxxx, periodic, finite differences; length 22",
     kind="flow",
     params=(
