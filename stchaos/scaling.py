@@ -74,12 +74,16 @@ def _parse_lengths(lengths) -> list[float]:
             lengths = [float(v) for v in lengths.split(",") if v.strip()]
         except ValueError:
             raise InputError(f"--lengths takes comma-separated numbers, got {lengths!r}") from None
-    lengths = [float(v) for v in lengths]
+    lengths = sorted(set(float(v) for v in lengths))
     if len(lengths) < 2:
-        raise InputError("give at least two lengths to fit against")
+        raise InputError("give at least two different lengths to fit against")
     if any(not (math.isfinite(v) and v > 0) for v in lengths):
         raise InputError(f"lengths must be positive, got {lengths}")
-    return sorted(lengths)
+    names = [f"{v:g}" for v in lengths]  # the names of the lengths' groups in an --out file
+    for a, b in zip(names, names[1:]):
+        if a == b:
+            raise InputError(f"lengths {a} and {b} are the same to 6 significant digits; give lengths that differ")
+    return lengths
 
 
 def size_scaling(target: str, params: dict | None = None, *, lengths, exponents: int | None = None,
@@ -162,17 +166,20 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
         _on_cluster(target, todo, numerics, scheduler, workers, progress, record)
     result = record.result()
     result.reused = sorted(done)
-    meas = result.measures()
-    for m in MEASURES:
-        values = meas[m]
-        if any(v is None for v in values):
-            result.fits[m] = None  # a Kaplan-Yorke dimension beyond the computed exponents
-        else:
-            result.fits[m] = linear_fit(lengths, values)
+    result.fits = _fits(result)
     result.wall_s = time.perf_counter() - start
     if out is not None:
         io.write_scaling(out, result, settings, "complete")
     return result
+
+
+def _fits(result) -> dict:
+    """Each measure fitted against length (None where a value is missing: a Kaplan-Yorke
+    dimension beyond the computed exponents; empty below two lengths)."""
+    if len(result.lengths) < 2:
+        return {}
+    return {m: None if any(v is None for v in values) else linear_fit(result.lengths, values)
+            for m, values in result.measures().items()}
 
 
 def _settings(target, params, exponents, fraction, numerics) -> dict:
@@ -196,8 +203,11 @@ def _reusable(out, settings, plan) -> dict:
         raise InputError(f"{out} holds a scaling run with other settings ({diff}); give another --out "
                          "or the same settings to resume it")
     sizes = {L: (n, k) for L, n, _, k in plan}
-    return {L: entry for L, entry in done.items()
-            if L in sizes and sizes[L] == (entry[0], entry[1].exponents.size)}
+    dropped = [L for L in sorted(done) if L not in sizes]
+    if dropped:  # rewriting the file without them would lose them
+        raise InputError(f"{out} holds lengths {', '.join(f'{L:g}' for L in dropped)} that --lengths leaves out; "
+                         "include them (the run then extends the file) or give another --out")
+    return {L: entry for L, entry in done.items() if sizes[L] == (entry[0], entry[1].exponents.size)}
 
 
 class _Record:
@@ -225,7 +235,7 @@ class _Record:
             partial = getattr(err, "partial", None)
             self._write(f"failed: {message}", None if partial is None else (L, n, partial))
             kept = len(self.done)
-            message += f"; the {kept} length{'s' if kept != 1 else ''} computed before {'are' if kept != 1 else 'is'} in {self.out}"
+            message += f"; the {kept} complete length{'s' if kept != 1 else ''} {'are' if kept != 1 else 'is'} in {self.out}"
         new = IntegrationError(message, getattr(err, "time", math.nan), getattr(err, "completed", 0))
         new.partial = getattr(err, "partial", None)
         return new
@@ -236,8 +246,7 @@ class _Record:
         if self.out is None:
             return
         result = self.result()
-        if len(result.lengths) >= 2 and all(v is not None for v in result.measures()["kaplan_yorke_dimension"]):
-            result.fits = {m: linear_fit(result.lengths, v) for m, v in result.measures().items()}
+        result.fits = _fits(result)
         io.write_scaling(self.out, result, self.settings, status, failed)
 
 
@@ -284,7 +293,9 @@ def _on_cluster(target, plan, numerics, scheduler, workers, progress, record) ->
     for (L, n, _, _), outcome in zip(plan, outcomes):
         if outcome.status != "complete":
             if outcome.error_type == "IntegrationError":
-                raise record.failed(L, n, IntegrationError(outcome.message, math.nan, 0))
+                err = IntegrationError(outcome.message, math.nan, 0)
+                err.partial = outcome.result  # what the point computed before it failed (or None)
+                raise record.failed(L, n, err)
             message = f"length {L:g}: {outcome.message}"
             if outcome.error_type == "InputError":
                 raise InputError(message)

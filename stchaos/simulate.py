@@ -51,6 +51,11 @@ class Simulation:
         return {name: r for name, r in self.resolution.items()
                 if r["resolved_from"] is not None and r["worst"] > UNDER_RESOLVED}
 
+    def never_resolved(self) -> dict:
+        """Fields no saved frame resolved (still the initial noise after a short run, or a grid too coarse
+        from the start): name -> record."""
+        return {name: r for name, r in self.resolution.items() if r["resolved_from"] is None}
+
     def fields(self) -> dict:
         """name -> array (n_saved, n)."""
         data = np.array(self.frames).reshape(len(self.frames), len(self.field_names), -1)

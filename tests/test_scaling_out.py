@@ -53,6 +53,11 @@ def test_out_file_of_other_settings_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "other settings" in err and "seed" in err
     assert out.read_bytes() == before  # nothing lost
+    with pytest.raises(InputError, match="holds lengths 22 that --lengths leaves out"):
+        size_scaling("ks", lengths=[16, 28], out=out, **KW)  # rewriting the file would lose L = 22
+    assert out.read_bytes() == before
+    with pytest.raises(InputError, match="same to 6 significant digits"):
+        size_scaling("ks", lengths=[100.0001, 100.0002], **KW)
     with pytest.raises(InputError, match="not a file written by 'stchaos scaling'"):
         other = tmp_path / "other.h5"
         with h5py.File(other, "w") as f:
@@ -78,7 +83,7 @@ def test_failed_length_keeps_the_lengths_before(tmp_path, monkeypatch, capsys):
     assert main(["scaling", "ks", "--lengths", "16,22,28", *RUN, "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
-    assert "length 22: state not finite at t = 12" in err and f"1 length computed before is in {out}" in err
+    assert "length 22: state not finite at t = 12" in err and f"the 1 complete length is in {out}" in err
     with h5py.File(out, "r") as f:
         assert f.attrs["status"].startswith("failed: length 22")
         assert f["L=16"].attrs["status"] == "complete" and f["L=22"].attrs["status"].startswith("failed")
@@ -88,3 +93,8 @@ def test_failed_length_keeps_the_lengths_before(tmp_path, monkeypatch, capsys):
     res = size_scaling("ks", lengths=[16, 22, 28], out=out, **KW)
     assert res.reused == [16.0]
     np.testing.assert_array_equal(res.spectra[1].exponents, size_scaling("ks", lengths=[16, 22], **KW).spectra[1].exponents)
+
+
+def test_repeated_lengths_count_once():
+    res = size_scaling("ks", lengths=[22, 16, 22], **KW)
+    assert res.lengths == [16.0, 22.0] and len(res.spectra) == 2 and res.fits["ks_entropy"] is not None

@@ -64,6 +64,11 @@ def run(args) -> int:
               f"up to {100 * r['worst']:.0f} % of its variance in the upper half of the wavenumbers (t = "
               f"{r['t_worst']:g}; the named scenes stay below 0.2 %); refine the grid (--set n={2 * n})",
               file=sys.stderr)
+    for name, r in sim.never_resolved().items():
+        print(f"stchaos simulate: warning: {name} was not resolved by the grid (n = {n}) at any saved time up to "
+              f"t = {sim.times[-1]:g}: {100 * r['last']:.0f} % of its variance in the upper half of the wavenumbers "
+              f"at the end (the initial noise, if the run is short; else refine the grid: --set n={2 * n})",
+              file=sys.stderr)
     if args.json:
         print(json.dumps(summary))
     else:
