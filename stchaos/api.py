@@ -77,6 +77,9 @@ class SpectrumResult:
     status: str = "complete"
     is_map: bool = False
     full_spectrum: bool = field(default=False)
+    #: grid systems: field -> share of its variance in the upper half of the grid's wavenumbers at the
+    #: final state (above analysis.resolution.UNDER_RESOLVED the grid does not resolve it)
+    resolution: dict = field(default_factory=dict)
 
     @property
     def exponents(self) -> np.ndarray:
@@ -126,6 +129,7 @@ class SpectrumResult:
             "n_intervals": self.lyapunov.n_intervals,
             "numerics": self.numerics,
             "status": self.status,
+            "resolution": self.resolution,
         }
 
 
@@ -276,8 +280,8 @@ def lyapunov_spectrum(
     system, scene_numerics, scene_name = resolve_target(system, params)
     if seed is None:
         seed = scene_numerics.get("seed", 0)
-    if tol is not None and not (float(tol) > 0):
-        raise InputError(f"tol must be positive, got {tol}")
+    if tol is not None and not (math.isfinite(float(tol)) and float(tol) > 0):
+        raise InputError(f"tol must be a positive finite number, got {tol}")
     try:
         seed = int(seed)
     except (TypeError, ValueError):
@@ -292,10 +296,14 @@ def lyapunov_spectrum(
     stepper = make_stepper(num["scheme"], system.kernels, num["dt"])
 
     def wrap(res: LyapunovResult, status="complete") -> SpectrumResult:
+        from .simulate import state_resolution
+
+        finite = np.all(np.isfinite(res.state))
         return SpectrumResult(
             system=system.name, parameters=dict(system.values), numerics=num, lyapunov=res,
             wall_s=time.perf_counter() - start, status=status, is_map=system.kernels.kind == "map",
             full_spectrum=num["exponents"] == system.kernels.tangent_dim and tangent_mask is None,
+            resolution=state_resolution(system, res.state) if finite else {},
         )
 
     checkpoint = None

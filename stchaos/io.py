@@ -190,7 +190,7 @@ def last_state(path) -> np.ndarray:
 #                          or fraction), summary_json (the lengths done, with fits once two are), stchaos_version
 #     /L=<length>   one group per length done (or the one that failed): attrs length, n, status, wall_s,
 #                   system, is_map, full_spectrum, parameters_json, numerics_json, interval_time, t_averaged,
-#                   mean_divergence, error_method, stop_reason; datasets exponents, stderr, local_exponents,
+#                   mean_divergence, error_method, stop_reason, resolution_json; datasets exponents, stderr, local_exponents,
 #                   final_state, final_tangent
 
 def write_scaling(path, result, settings: dict | None = None, status: str = "complete", failed=None) -> Path:
@@ -225,7 +225,7 @@ def write_scaling(path, result, settings: dict | None = None, status: str = "com
                             "numerics_json": json.dumps(res.numerics, default=str),
                             "interval_time": lyap.interval_time, "t_averaged": lyap.t_averaged,
                             "mean_divergence": lyap.mean_divergence, "error_method": lyap.error_method,
-                            "stop_reason": lyap.stop_reason})
+                            "stop_reason": lyap.stop_reason, "resolution_json": json.dumps(res.resolution)})
             g.create_dataset("exponents", data=lyap.exponents)
             g.create_dataset("stderr", data=lyap.stderr)
             g.create_dataset("local_exponents", data=lyap.local_exponents, compression="gzip")
@@ -262,7 +262,8 @@ def read_scaling(path) -> tuple[dict | None, dict]:
             res = SpectrumResult(system=str(g.attrs["system"]), parameters=json.loads(g.attrs["parameters_json"]),
                                  numerics=json.loads(g.attrs["numerics_json"]), lyapunov=lyap,
                                  wall_s=float(g.attrs["wall_s"]), status="complete", is_map=bool(g.attrs["is_map"]),
-                                 full_spectrum=bool(g.attrs["full_spectrum"]))
+                                 full_spectrum=bool(g.attrs["full_spectrum"]),
+                                 resolution=json.loads(g.attrs.get("resolution_json", "{}")))
             done[float(g.attrs["length"])] = (int(g.attrs["n"]), res)
     return settings, done
 

@@ -60,8 +60,7 @@ def reproduce(scene: str, out_dir, params=None, *, t_total: float = 600.0, t_ski
         ds = subsystem_spectra(data[field][first:], list(sizes), placements=placements, dt=save_every)
     except DataError as err:
         raise InputError(f"data-based subsystem spectra: {err}") from None
-    fit = lambda f: None if f is None else {"slope": f.slope, "slope_stderr": f.slope_stderr,  # noqa: E731
-                                            "intercept": f.intercept, "r2": f.r2}
+    fit = lambda f: None if f is None else f.to_dict()  # noqa: E731
     data_sub = {
         "method": "data", "field": field, "sizes": [int(s) for s in ds.sizes],
         "spectra": [s.tolist() for s in ds.spectra],

@@ -67,19 +67,27 @@ def _field_names(system) -> tuple:
         f"field{i}" for i in range(system.kernels.n_fields))
 
 
+def state_resolution(system, state) -> dict:
+    """Field name -> share of its variance in the upper half of the grid's wavenumbers
+    (:func:`analysis.resolution.grid_tail_fraction`); empty for a system without grid fields."""
+    from analysis.resolution import grid_tail_fraction
+
+    if not system.spec.grid_fields:
+        return {}
+    bc = system.values.get("bc", "periodic")
+    fields = np.asarray(state, dtype=float).reshape(system.kernels.n_fields, -1)
+    return {name: grid_tail_fraction(values, bc) for name, values in zip(_field_names(system), fields)}
+
+
 def _track_resolution(sim, system, frame, t) -> None:
     """Update ``sim.resolution`` with one saved frame (grid systems only; see analysis.resolution).
 
     The initial noise is not resolved by any grid; a field counts from the first frame its grid
     resolves, and what matters is whether it stays resolved.
     """
-    from analysis.resolution import UNDER_RESOLVED, grid_tail_fraction
+    from analysis.resolution import UNDER_RESOLVED
 
-    if not system.spec.grid_fields:
-        return
-    bc = system.values.get("bc", "periodic")
-    for name, values in zip(sim.field_names, frame):
-        tail = grid_tail_fraction(values, bc)
+    for name, tail in state_resolution(system, frame).items():
         r = sim.resolution.setdefault(name, {"resolved_from": None, "lost_at": None, "worst": 0.0, "t_worst": None,
                                              "last": tail})
         r["last"] = tail

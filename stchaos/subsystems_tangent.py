@@ -103,8 +103,7 @@ def tangent_subsystems(target, params=None, *, sizes=(1, 2, 4, 8, 16), placement
     def fit(a):
         if len(sizes) < 2:
             return None
-        f = linear_fit(sizes, a.mean(axis=1))
-        return {"slope": f.slope, "slope_stderr": f.slope_stderr, "intercept": f.intercept, "r2": f.r2}
+        return linear_fit(sizes, a.mean(axis=1)).to_dict()
 
     rescaled = [{"s": s, "j_over_s": ((np.arange(len(rows[0])) + 1) / s).tolist(),
                  "exponents": np.mean(rows, axis=0).tolist()} for s, rows in zip(sizes, spectra)]

@@ -193,8 +193,8 @@ def check_point(target, params: dict, numerics: dict, measure: str = "spectrum")
                            **{k: numerics.get(k) for k in keys if k in NUMERICS_OF[measure]})
     if numerics.get("seed") is not None:
         _canonical_numeric("seed", numerics["seed"])
-    if numerics.get("tol") is not None and not float(numerics["tol"]) > 0:
-        raise InputError(f"tol must be positive, got {numerics['tol']}")
+    if numerics.get("tol") is not None and not (math.isfinite(float(numerics["tol"])) and float(numerics["tol"]) > 0):
+        raise InputError(f"tol must be a positive finite number, got {numerics['tol']}")
     if measure == "simulate":
         save_every = numerics.get("save_every")
         save_every = scene_num.get("save_every", 1.0) if save_every is None else float(save_every)

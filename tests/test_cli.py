@@ -74,3 +74,21 @@ def test_systems_listing():
     proc = _run("systems", "--json")
     assert proc.returncode == 0
     assert {"lorenz63", "rossler", "henon", "lorenz96", "ks"} <= set(json.loads(proc.stdout))
+
+
+def test_spectrum_warns_when_the_grid_does_not_resolve_the_final_state(capsys):
+    """kymchaos parameters at n = 64 reach a grid-scale state by t = 40 (tests/test_scenes_cli.py):
+    its exponents would be those of the discretisation, and the spectrum says so; ks at its own grid,
+    and systems without grid fields, say nothing (analysis.resolution)."""
+    assert main(["spectrum", "kymchaos", "--set", "n=64", "--exponents", "1", "--t-transient", "40",
+                 "--t-align", "1", "--t-total", "1", "--json", "--quiet"]) == 0
+    captured = capsys.readouterr()
+    d = json.loads(captured.out)
+    assert max(d["resolution"].values()) > 0.05
+    assert "not resolved by the grid (n = 64) at the final state" in captured.err and "--set n=128" in captured.err
+    assert main(["spectrum", "ks", "--exponents", "2", "--t-total", "100", "--t-transient", "50", "--json"]) == 0
+    captured = capsys.readouterr()
+    d = json.loads(captured.out)
+    assert set(d["resolution"]) == {"u"} and d["resolution"]["u"] < 1e-3 and "warning" not in captured.err
+    assert main(["spectrum", "lorenz63", "--t-total", "100", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["resolution"] == {}

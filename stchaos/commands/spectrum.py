@@ -1,6 +1,7 @@
 """``stchaos spectrum SYSTEM``: Lyapunov spectrum by exact tangent propagation and QR."""
 
 import json
+import sys
 
 from ..errors import IntegrationError
 from .common import Progress, finite_float, fmt, parse_set
@@ -84,8 +85,22 @@ def run(args) -> int:
     progress.close()
     if args.out:
         io.write_spectrum(args.out, res)
+    warn_unresolved(res)
     if args.json:
         print(json.dumps(res.to_dict()))
     else:
         print_spectrum(res)
     return 0
+
+
+def warn_unresolved(res) -> None:
+    """One stderr line per field that the grid does not resolve at the run's final state."""
+    from analysis.resolution import UNDER_RESOLVED
+
+    n = res.parameters.get("n")
+    for name, tail in res.resolution.items():
+        if tail > UNDER_RESOLVED:
+            print(f"stchaos spectrum: warning: {name} is not resolved by the grid (n = {n}) at the final state: "
+                  f"{100 * tail:.0f} % of its variance in the upper half of the wavenumbers (the named scenes "
+                  f"stay below 0.2 %); the exponents are those of the discretisation, refine the grid "
+                  f"(--set n={2 * n})", file=sys.stderr)

@@ -59,8 +59,7 @@ def register(sub):
 
 
 def _fit(f):
-    return None if f is None else {"slope": f.slope, "slope_stderr": f.slope_stderr, "intercept": f.intercept,
-                                   "r2": f.r2}
+    return None if f is None else f.to_dict()
 
 
 def to_dict(res, series, wall: float, skip: int = 0) -> dict:
