@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from solvers.imex import FUSED_EXPLICIT, FUSED_STAGE_SOLVES, GAMMA
+from solvers.imex import GAMMA
 from solvers.jit import compile_closure
 from solvers.steppers import make_stepper
 from stchaos.scenes import load_scene
@@ -111,8 +111,8 @@ def part_timers(overrides, k):
     calls per timed call)."""
     scene = load_scene("kymchaos", overrides)
     kernels = scene.system.kernels
-    fused_explicit = FUSED_EXPLICIT[kernels.explicit_tangent]
-    fused_solve = FUSED_STAGE_SOLVES[kernels.implicit_solve_tangent]
+    fused_explicit = kernels.fused_explicit
+    fused_solve = kernels.fused_stage_solve
     state_solve = kernels.implicit_solve
 
     def explicit_loop(y, p, V, reps):

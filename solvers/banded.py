@@ -498,12 +498,6 @@ def compact_corner_rows(Z, t):
 
 
 @kernel
-def banded_solve(lu, B):
-    """Solve ``T X = B`` in place for the banded LU ``lu``; ``B`` is (n, k)."""
-    banded_solve_rows(lu, B, 0)
-
-
-@kernel
 def banded_solve_rows(lu, B, r0):
     """Solve ``T X = B[r0:r0 + n]`` in place (``B`` is (N, k), N >= r0 + n), columns innermost."""
     n, width = lu.shape

@@ -10,15 +10,21 @@ With a subsystem mask, every tangent stage is truncated to the subsystem
 (explicit parts masked, implicit solves restricted to it), which is this
 scheme applied to the truncated linear system ``dV/dt = P J P V``.
 
-A model may register fused kernels: a stage solve for the state and the
-tangent block with one factorisation of the stage matrix
-(:func:`register_fused_stage_solve`; the protocol's ``implicit_solve`` and
-``implicit_solve_tangent`` must each factor it), and one explicit
-evaluation of ``F_E``, ``J_E V`` and the divergence at a stage state
-(:func:`register_fused_explicit`; the three kernels of the protocol each
-redo what they share, for the elastomer its stress and Helmholtz solve).
-Without them the stepper calls the protocol's kernels; the results are the
-same either way.
+A model may supply fused kernels (optional fields of
+:class:`~solvers.system.Kernels`; the results are the same without them):
+
+* ``fused_stage_solve(r, p, hg, out, R, Rout, mask)`` does exactly
+  ``implicit_solve(r, p, hg, out)`` and then
+  ``implicit_solve_tangent(out, p, hg, R, Rout, mask)`` with one
+  factorisation of the stage matrix (the protocol's two kernels must each
+  factor it; the stage matrix depends on the stage state only through what
+  ``r`` already fixes, e.g. the elastomer's eps). Called whenever there are
+  tangent vectors.
+* ``fused_explicit(y, p, out, V, Vout, with_divergence) -> float`` does
+  exactly ``explicit(y, p, out)``, ``explicit_tangent(y, p, V, Vout)``
+  (nothing for k = 0) and returns ``divergence(y, p)`` if
+  ``with_divergence`` (else 0.0), computing what the three share once (for
+  the elastomer its stress and Helmholtz solve).
 
 The tangent step is the derivative of this map: the same stages with
 ``F_E``, ``F_I`` and the stage solves linearised at the same stage states,
@@ -46,34 +52,6 @@ from .system import Kernels
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 DELTA = 1.0 - 1.0 / (2.0 * GAMMA)
-
-#: a model's ``implicit_solve_tangent`` kernel -> its fused stage solve (see register_fused_stage_solve)
-FUSED_STAGE_SOLVES: dict = {}
-#: a model's ``explicit_tangent`` kernel -> its fused explicit evaluation (see register_fused_explicit)
-FUSED_EXPLICIT: dict = {}
-
-
-def register_fused_stage_solve(solve_tangent, fused) -> None:
-    """Declare ``fused(r, p, hg, out, R, Rout, mask)`` as the fused form of a model's stage solves.
-
-    It must do exactly ``implicit_solve(r, p, hg, out)`` followed by
-    ``implicit_solve_tangent(out, p, hg, R, Rout, mask)`` (same results),
-    sharing what the two have in common (the stage matrix depends on the
-    stage state only through what ``r`` already fixes, e.g. the elastomer's
-    eps). The IMEX stepper calls it whenever there are tangent vectors.
-    """
-    FUSED_STAGE_SOLVES[solve_tangent] = fused
-
-
-def register_fused_explicit(explicit_tangent, fused) -> None:
-    """Declare ``fused(y, p, out, V, Vout, with_divergence) -> float`` as the fused explicit evaluation.
-
-    It must do exactly ``explicit(y, p, out)``, ``explicit_tangent(y, p, V,
-    Vout)`` (nothing for k = 0) and return ``divergence(y, p)`` if
-    ``with_divergence`` (else 0.0), computing what the three share once.
-    """
-    FUSED_EXPLICIT[explicit_tangent] = fused
-
 
 @functools.lru_cache(maxsize=None)
 def _make_imex(explicit, explicit_tangent, implicit, implicit_tangent, solve, solve_tangent, fused, divergence,
@@ -169,7 +147,6 @@ class IMEX(_CompiledStepper):
 
     def _build(self, k: Kernels):
         parts = (k.explicit, k.explicit_tangent, k.implicit, k.implicit_tangent,
-                 k.implicit_solve, k.implicit_solve_tangent, FUSED_STAGE_SOLVES.get(k.implicit_solve_tangent),
-                 k.divergence, FUSED_EXPLICIT.get(k.explicit_tangent))
+                 k.implicit_solve, k.implicit_solve_tangent, k.fused_stage_solve, k.divergence, k.fused_explicit)
         fp = source_fingerprint(*(f for f in parts if f is not None), _finish_interval, _apply_mask)
         return _make_imex(*parts, fp)

@@ -25,11 +25,11 @@ stiff part that is cheap to solve for (implicit-explicit schemes) supplies
 ``implicit_solve_tangent(Y, p, hg, R, out, mask)`` (the ``dY`` with
 ``dY - hg J_I(Y) dY = R``, at that solution ``Y``; with a non-empty 0/1
 ``mask``, ``J_I`` truncated to the masked variables, for subsystem spectra).
-A model may also register fused forms of these kernels for speed (one stress
+A model may also supply fused forms of these kernels for speed (one stress
 solve for the explicit part, its tangent and the divergence; one
-factorisation for the state and tangent stage solves): see
-:func:`solvers.imex.register_fused_explicit` and
-:func:`solvers.imex.register_fused_stage_solve`.
+factorisation for the state and tangent stage solves): the optional
+``fused_explicit`` and ``fused_stage_solve`` of :class:`Kernels` (contract
+in :mod:`solvers.imex`).
 """
 
 from __future__ import annotations
@@ -65,6 +65,8 @@ class Kernels:
         projected out of the tangent vectors (so that the conserved mean does
         not add an exactly-zero exponent). The tangent space then has
         ``dim - len(mean_free_fields)`` dimensions.
+    fused_explicit, fused_stage_solve : callable, optional
+        Faster equivalents of the IMEX kernels' combinations (see :mod:`solvers.imex`).
     """
 
     kind: str
@@ -83,6 +85,8 @@ class Kernels:
     implicit_tangent: Callable | None = None
     implicit_solve: Callable | None = None
     implicit_solve_tangent: Callable | None = None
+    fused_explicit: Callable | None = None
+    fused_stage_solve: Callable | None = None
     n_fields_override: int | None = None
 
     def __post_init__(self):

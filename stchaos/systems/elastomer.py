@@ -52,7 +52,6 @@ import numpy as np
 
 from solvers.banded import (cyclic_banded_factor_masked, cyclic_banded_solve_rows, cyclic_banded_solve_vector,
                             reflect_index, reflected_banded_factor_masked)
-from solvers.imex import register_fused_explicit, register_fused_stage_solve
 from solvers.jit import kernel
 from solvers.system import Kernels
 
@@ -317,7 +316,7 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
     the tangent stress until the last pass overwrites them. Tangent kernels
     return at once for k = 0. The Helmholtz matrix is factored once per
     system (:func:`_grid_data`), the implicit stage matrix once per stage:
-    the fused kernels registered with :mod:`solvers.imex`
+    the fused kernels handed to :mod:`solvers.imex`
     (``explicit_all``: F_E, J_E V and tr J from one stress and Helmholtz
     solve; ``implicit_solve_pair``: the state's and the tangent's stage solve
     from one factorisation) give the IMEX stepper the same results as the
@@ -763,12 +762,11 @@ def make_kernels(reflect, viscosity, saturation, mesh_feedback, advection, diffu
                 for j in range(k):
                     out[n + i, j] += tmp[i, j]
 
-    register_fused_stage_solve(implicit_solve_tangent, implicit_solve_pair)
-    register_fused_explicit(explicit_tangent, explicit_all)
     return dict(
         rhs=rhs, tangent=tangent, divergence=divergence, explicit=explicit,
         explicit_tangent=explicit_tangent, implicit=implicit, implicit_tangent=implicit_tangent,
         implicit_solve=implicit_solve, implicit_solve_tangent=implicit_solve_tangent,
+        fused_explicit=explicit_all, fused_stage_solve=implicit_solve_pair,
     )
 
 
