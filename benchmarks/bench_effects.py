@@ -176,6 +176,8 @@ def main():
                         help="time whole steps only, not also the explicit evaluation and the stage solve")
     parser.add_argument("--json", help="also write the report to this file")
     args = parser.parse_args()
+    if args.rounds < 2:
+        parser.error("--rounds must be at least 2 (the quartiles and the interval need two rounds)")
     report = {}
     for k, steps in ((0, 2000), (16, 600)):  # about 0.1 s per timing
         runs = {name: prepared_step(overrides, k) for name, overrides in variants()}
