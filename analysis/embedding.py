@@ -38,8 +38,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .neighbours import nearest_neighbour
-from .validation import DataError, as_multivariate, as_series, check_int, check_length
+from analysis.neighbours import nearest_neighbour
+from analysis.validation import DataError, as_multivariate, as_series, check_int, check_length
 
 DELAY_METHODS = ("mutual_information", "autocorrelation")
 DIM_METHODS = ("fnn", "cao")

@@ -29,11 +29,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .neighbours import theiler_neighbours
-from .rosenstein import (HORIZON_START, N_BATCHES, PILOT_REFERENCES, LargestExponentResult, PairDistances,
-                         auto_horizon, batch_sum, fit_curve, is_saturated, plateau_level, prepare)
-from .scaling import REGION_MIN_RISE, REGION_REL_TOL
-from .validation import DataError, check_int, check_length, check_positive
+from analysis.neighbours import theiler_neighbours
+from analysis.rosenstein import HORIZON_START, N_BATCHES, PILOT_REFERENCES, LargestExponentResult, PairDistances, auto_horizon, batch_sum, fit_curve, is_saturated, plateau_level, prepare
+from analysis.line_fits import REGION_MIN_RISE, REGION_REL_TOL
+from analysis.validation import DataError, check_int, check_length, check_positive
 
 #: Neighbours kept per reference point (the nearest ones inside the radius).
 MAX_NEIGHBOURS = 20

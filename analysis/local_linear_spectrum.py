@@ -37,10 +37,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .embedding import Embedding, embed
-from .neighbours import theiler_neighbours
-from .spectrum_measures import count_positive, kaplan_yorke_dimension
-from .validation import DataError, as_multivariate, batch_stderr, check_int, check_length, check_positive
+from analysis.embedding import Embedding, embed
+from analysis.neighbours import theiler_neighbours
+from analysis.spectrum_measures import count_positive, kaplan_yorke_dimension
+from analysis.validation import DataError, as_multivariate, batch_stderr, check_int, check_length, check_positive
 
 #: TISEAN lyap_spec's default number of neighbours.
 NEIGHBOURS = 30

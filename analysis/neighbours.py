@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .validation import DataError, check_int
+from analysis.validation import DataError, check_int
 
 #: Query points handled per batch (bounds the memory of one query).
 CHUNK = 1 << 15

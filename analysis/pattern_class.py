@@ -83,8 +83,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .domains import domains_in_frame, periodic_runs
-from .validation import DataError
+from analysis.domains import domains_in_frame, periodic_runs
+from analysis.validation import DataError
 
 #: the classes, in the order of the rules
 PHASES = ("contractile collapse", "homogeneous", "segregated", "wavetrain", "travelling pulse", "chaotic",

@@ -28,10 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .embedding import Embedding, embed, mean_period
-from .neighbours import theiler_neighbours
-from .scaling import REGION_MIN_RISE, REGION_REL_TOL, LinearFit, linear_fit, linear_region
-from .validation import DataError, as_multivariate, check_int, check_length, check_positive
+from analysis.embedding import Embedding, embed, mean_period
+from analysis.neighbours import theiler_neighbours
+from analysis.line_fits import REGION_MIN_RISE, REGION_REL_TOL, LinearFit, linear_fit, linear_region
+from analysis.validation import DataError, as_multivariate, check_int, check_length, check_positive
 
 #: Number of contiguous batches of reference points for the error bar.
 N_BATCHES = 10
@@ -326,7 +326,7 @@ def rosenstein(
         curve saturates, at most a quarter of the delay vectors.
     fit_region : (int, int), optional
         ``[start, stop)`` in steps; ``None`` finds the linear region
-        (:func:`analysis.scaling.linear_region`).
+        (:func:`analysis.line_fits.linear_region`).
     dim_method : {"fnn", "cao"}
     delay_method : {"autocorrelation", "mutual_information"}
     n_batches : int

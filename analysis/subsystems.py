@@ -24,10 +24,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .local_linear_spectrum import N_BATCHES, DataSpectrumResult, lyapunov_spectrum_from_data
-from .local_linear_spectrum import min_length as spectrum_min_length
-from .scaling import LinearFit, linear_fit
-from .validation import DataError, as_field, check_int, check_length, check_positive
+from analysis.local_linear_spectrum import N_BATCHES, DataSpectrumResult, lyapunov_spectrum_from_data
+from analysis.local_linear_spectrum import min_length as spectrum_min_length
+from analysis.line_fits import LinearFit, linear_fit
+from analysis.validation import DataError, as_field, check_int, check_length, check_positive
 
 
 @dataclass

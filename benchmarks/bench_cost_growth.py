@@ -62,9 +62,9 @@ SYSTEMS = {
 @functools.lru_cache(maxsize=None)
 def build(name: str, n: int):
     """(stepper, state on the attractor or near it) of system ``name`` at ``n`` grid points (cached: copy y)."""
-    from solvers.steppers import make_stepper
-    from stchaos.api import resolve_target
-    from stchaos.regrid import remap_state
+    from solvers.schemes import make_stepper
+    from stchaos.run.spectrum import resolve_target
+    from stchaos.run.regrid import remap_state
 
     target, base, scheme, dt, transient = SYSTEMS[name]
     system, _, _ = resolve_target(target, {**base, "n": n})

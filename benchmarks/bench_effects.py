@@ -27,11 +27,11 @@ import time
 
 import numpy as np
 
-from solvers.imex import GAMMA
+from solvers.schemes.imex import GAMMA
 from solvers.jit import compile_closure
-from solvers.steppers import make_stepper
-from stchaos.scenes import load_scene
-from stchaos.systems.elastomer import EFFECTS
+from solvers.schemes import make_stepper
+from stchaos.models.scenes import load_scene
+from stchaos.models.systems.elastomer import EFFECTS
 
 
 #: steps timed from the start state at a time: viscosity off is ill-posed (grid-scale modes grow by

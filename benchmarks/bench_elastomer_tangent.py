@@ -27,7 +27,7 @@ interleaved with the current one: DIR holds ``old_elastomer.py`` and
 ``old_imex.py`` (with ``old_banded.py``), copies of
 ``stchaos/systems/elastomer.py``, ``solvers/imex.py`` and
 ``solvers/banded.py`` whose imports are rewritten to import each other
-(``from old_banded import``; ``from stchaos.systems.base import``;
+(``from old_banded import``; ``from stchaos.models.systems.base import``;
 ``from solvers.jit/steppers/system import``) and whose scheme is renamed
 (``name = "imex_before"``), as docs/notes/elastomer_perf.md shows.
 
@@ -54,9 +54,9 @@ from pathlib import Path
 import numpy as np
 
 from solvers.jit import jit
-from solvers.steppers import make_stepper
+from solvers.schemes import make_stepper
 from solvers.system import Kernels
-from stchaos.scenes import load_scene
+from stchaos.models.scenes import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 STATE = ROOT / "data_samples" / "kymchaos_state.npy"
@@ -73,7 +73,7 @@ def scene_values(n: int) -> dict:
 def build_kernels(values: dict, module=None) -> Kernels:
     """Kernels of the current code, or of an older copy of elastomer.py (``module``)."""
     if module is None:
-        from stchaos.systems import get_system
+        from stchaos.models.systems import get_system
 
         return get_system("elastomer", values).kernels
     flags = tuple(bool(values[e]) for e in module.EFFECTS)
@@ -167,7 +167,7 @@ def traffic_count(implicit_rows: float = 1.0) -> dict:
 def kept_rows(values: dict, y: np.ndarray) -> tuple[float, float]:
     """Fractions of the rows of Z kept by the Helmholtz and the implicit-stage factorisations at y."""
     from solvers.banded import cyclic_banded_factor_masked
-    from stchaos.systems.elastomer import laplacian_weights, staggered_weights
+    from stchaos.models.systems.elastomer import laplacian_weights, staggered_weights
 
     n = values["n"]
     g = laplacian_weights(staggered_weights(values["order"], values["length"] / n)[1])

@@ -23,8 +23,8 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from analysis.rosenstein import rosenstein
-from solvers.steppers import make_stepper
-from stchaos.systems import get_system
+from solvers.schemes import make_stepper
+from stchaos.models.systems import get_system
 
 PARAMS = dict(emb_dim=3, lag=10, min_tsep=100, trajectory_len=300)
 DT = 0.01

@@ -62,8 +62,8 @@ from threadpoolctl import threadpool_limits
 from analysis.kantz import kantz
 from analysis.local_linear_spectrum import lyapunov_spectrum_from_data
 from analysis.rosenstein import rosenstein
-from solvers.steppers import make_stepper
-from stchaos.systems import get_system
+from solvers.schemes import make_stepper
+from stchaos.models.systems import get_system
 
 SIZES = (10 ** 3, 10 ** 4, 2 * 10 ** 4, 10 ** 5)
 #: nolds with its own defaults only up to here (the same cost as the rows with given parameters).

@@ -5,7 +5,7 @@ Three tools compute the three exponents of Lorenz-63 (sigma, rho, beta = 10,
 Sprott's 0.9056, 0, -14.5723, whose sum is exactly -(sigma + 1 + beta) =
 -13.6667.
 
-  stchaos   stchaos.api.lyapunov_spectrum: numba RK4, exact tangent of the
+  stchaos   stchaos.run.spectrum.lyapunov_spectrum: numba RK4, exact tangent of the
             step, QR every ``qr`` time units; kernels compiled by numba
             (cached on disk).
   jitcode   jitcode.jitcode_lyap: C code generated from the symbolic
@@ -73,8 +73,8 @@ import warnings
 import numpy as np
 
 from solvers.lyapunov import batch_means
-from stchaos.api import lyapunov_spectrum
-from stchaos.systems import get_system
+from stchaos.run.spectrum import lyapunov_spectrum
+from stchaos.models.systems import get_system
 
 SIGMA, RHO, BETA = 10.0, 28.0, 8.0 / 3.0
 REF = np.array([0.9056, 0.0, -14.5723])
@@ -204,7 +204,7 @@ def run_lyapynov(lyapynov, seed, *, dt, T):
 CHILD = r"""
 import json, time
 t0 = time.perf_counter()
-from stchaos.api import lyapunov_spectrum
+from stchaos.run.spectrum import lyapunov_spectrum
 t1 = time.perf_counter()
 lyapunov_spectrum("lorenz63", t_total=10.0)
 t2 = time.perf_counter()

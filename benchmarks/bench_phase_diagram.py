@@ -7,7 +7,7 @@ chi2 = 0.01, chi3 = -0.001, D = 1, zeta2 = 0.215, k = 0.2, L = 10; these are
 the ``pulse`` scene's (catch bond, alpha = 3) and the ``wavetrain`` scene's
 (slip bond, alpha = -2.32), whose other numerics the two diagrams start
 from. The 4 x 3 grid covers the linear classes of the homogeneous state (from
-the scenes' grid modes, :func:`stchaos.linear_stability.discrete_dispersion`):
+the scenes' grid modes, :func:`stchaos.elastomer.linear_stability.discrete_dispersion`):
 zeta1 = 2.5 (stable, damped oscillations at B >= 4) to 17.5 (mechanically
 unstable, B' < 0, at B <= 4), B = 2, 4, 8.
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from solvers.steppers import make_stepper
-from stchaos.systems import get_system
+from solvers.schemes import make_stepper
+from stchaos.models.systems import get_system
 
 HERE = Path(__file__).resolve().parent
 
@@ -43,7 +43,7 @@ def main():
 
 
 def kymchaos_state():
-    from stchaos.simulate import simulate
+    from stchaos.run.simulate import simulate
 
     sim = simulate("kymchaos", t_total=1100.0, save_every=50.0, seed=0)
     np.save(HERE / "kymchaos_state.npy", np.concatenate(list(sim.frames[-1])))

@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-from .jit import kernel
+from solvers.jit import kernel
 
 #: entries of T^{-1} S below this (relative to their column's scale) are dropped (see corner_solve)
 FLUSH = 1e-30

@@ -1,6 +1,6 @@
 """The QR engine: Lyapunov spectra by repeated re-orthonormalisation.
 
-Works on a prebuilt :class:`solvers.steppers.Stepper`, so that sweeps reuse
+Works on a prebuilt :class:`solvers.schemes.Stepper`, so that sweeps reuse
 compiled kernels. The state first relaxes onto the attractor (state
 transient), then ``k`` random orthonormal tangent vectors align with the
 leading Oseledets directions (tangent transient, exponents discarded), then
@@ -26,7 +26,8 @@ from typing import Callable
 
 import numpy as np
 
-from .steppers import IntegrationError, Stepper
+from solvers.errors import IntegrationError
+from solvers.schemes.base import Stepper
 
 #: Default number of batches for the batch-means error bars.
 N_BATCHES = 20

@@ -29,7 +29,7 @@ A model may also supply fused forms of these kernels for speed (one stress
 solve for the explicit part, its tangent and the divergence; one
 factorisation for the state and tangent stage solves): the optional
 ``fused_explicit`` and ``fused_stage_solve`` of :class:`Kernels` (contract
-in :mod:`solvers.imex`).
+in :mod:`solvers.schemes.imex`).
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ class Kernels:
         not add an exactly-zero exponent). The tangent space then has
         ``dim - len(mean_free_fields)`` dimensions.
     fused_explicit, fused_stage_solve : callable, optional
-        Faster equivalents of the IMEX kernels' combinations (see :mod:`solvers.imex`).
+        Faster equivalents of the IMEX kernels' combinations (see :mod:`solvers.schemes.imex`).
     """
 
     kind: str

@@ -2,11 +2,11 @@
 
 :class:`InputError` is a ``ValueError``: bad input from the user (unknown
 system, bad parameter, impossible numerics). The CLI turns it into one line
-and exit status 2. :class:`solvers.steppers.IntegrationError` (re-exported
+and exit status 2. :class:`solvers.errors.IntegrationError` (re-exported
 here) means the chosen numerics could not integrate the system.
 """
 
-from solvers.steppers import IntegrationError
+from solvers.errors import IntegrationError
 
 
 class InputError(ValueError):

@@ -1,0 +1,64 @@
+"""``stchaos cost TARGET --knob NAME=V1,V2,...``: error of the leading exponents against wall time."""
+
+import json
+
+from stchaos.cli.common import Progress, finite_float, parse_set
+
+
+def register(sub):
+    p = sub.add_parser("cost", help="what accuracy costs in time, knob by knob",
+                       description="Vary each knob on its own around the base settings; report the error of "
+                                   "the leading exponents against a reference and the wall time, side by side, "
+                                   "with the Pareto front.")
+    p.add_argument("target", help="system or scene")
+    p.add_argument("--knob", action="append", required=True, metavar="NAME=V1,V2,...",
+                   help="dt, n, order, scheme, qr_every, t_total, exponents, or any parameter (repeatable)")
+    p.add_argument("--reference", default="auto", metavar="auto|FILE.json",
+                   help="auto: the finest value of every knob (checked with a second seed); or a JSON file "
+                        "with 'exponents' (e.g. from stchaos spectrum --json)")
+    p.add_argument("--leading", type=int, default=1, metavar="K", help="exponents the error covers (default 1)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="base parameter or numerics entry")
+    p.add_argument("--dt", type=finite_float)
+    p.add_argument("--t-total", type=finite_float, metavar="T")
+    p.add_argument("--t-transient", type=finite_float, metavar="T")
+    p.add_argument("--t-align", type=finite_float, metavar="T")
+    p.add_argument("--exponents", type=int)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--initial", metavar="FILE",
+                   help="every run starts from the last frame of a simulation file (or a .npy state), "
+                        "remapped conservatively where a knob changes n")
+    p.add_argument("--plot", metavar="FILE.png", help="error against time with the Pareto front")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import stchaos.storage.files as io
+    from stchaos.run.cost import accuracy_cost, parse_knob, plot_cost
+
+    if args.plot:
+        io.check_writable(args.plot)
+    knobs = dict(parse_knob(k) for k in args.knob)
+    progress = Progress.for_args(args)
+    try:
+        d = accuracy_cost(args.target, parse_set(args.set), knobs=knobs, reference=args.reference,
+                          leading=args.leading, seed=args.seed, progress=progress, dt=args.dt,
+                          t_total=args.t_total, t_transient=args.t_transient, t_align=args.t_align,
+                          exponents=args.exponents,
+                          initial_state=io.last_state(args.initial) if args.initial else None)
+    finally:
+        progress.close()
+    if args.plot:
+        plot_cost(d, args.plot)
+    if args.json:
+        print(json.dumps(d, allow_nan=False))
+        return 0
+    ref = d["reference"]
+    print(f"{d['target']}: reference {ref['kind']}; lambda = {', '.join(f'{v:.6g}' for v in ref['exponents'][:d['leading']])}"
+          + (f"; {ref['check']}" if "check" in ref else ""))
+    print(f"{'knob':>10s} {'value':>10s} {'error':>11s} {'wall_s':>8s}  pareto")
+    for r in d["rows"]:
+        error = f"{r['error']:11.3g}" if r["error"] is not None else f"{'failed':>11s}"
+        print(f"{r['knob']:>10s} {str(r['value']):>10s} {error} {r['wall_s']:8.3f}  {'*' if r['pareto'] else ''}")
+    return 0

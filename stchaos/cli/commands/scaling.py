@@ -1,0 +1,72 @@
+"""``stchaos scaling TARGET --lengths L1,L2,...``: spectra against system length, with fits."""
+
+import json
+import sys
+
+from stchaos.cli.common import Progress, finite_float, parse_set
+
+
+def register(sub):
+    p = sub.add_parser("scaling", help="extensive chaos: spectra against system length",
+                       description="Tangent-space spectra at each length (the scene's grid spacing kept), "
+                                   "n_positive, Kaplan-Yorke dimension, KS entropy and the largest exponent "
+                                   "fitted against length, and the Lyapunov density collapse.")
+    p.add_argument("target", help="scene or system with parameters length and n (e.g. ks, kymchaos)")
+    p.add_argument("--lengths", required=True, metavar="L1,L2,...", help="system lengths")
+    group = p.add_mutually_exclusive_group(required=True)
+    group.add_argument("--exponents", type=int, metavar="K", help="K exponents at every length")
+    group.add_argument("--fraction", type=finite_float, metavar="F", help="leading fraction F of the tangent dimension")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
+    p.add_argument("--dt", type=finite_float)
+    p.add_argument("--t-transient", type=finite_float, metavar="T")
+    p.add_argument("--t-align", type=finite_float, metavar="T")
+    p.add_argument("--t-total", type=finite_float, metavar="T")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--workers", type=int, metavar="N", help="run the lengths on a local dask cluster of N workers")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run the lengths on an existing dask cluster")
+    p.add_argument("--plot", metavar="FILE.png", help="fits and density collapse")
+    p.add_argument("--out", metavar="FILE.h5",
+                   help="every spectrum and the summary, rewritten after each length; if FILE exists with the "
+                        "same settings its lengths are reused (a rerun resumes, more lengths extend it)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import stchaos.storage.files as io
+    from stchaos.run.size_scaling import plot_scaling, size_scaling
+
+    if args.plot:
+        io.check_writable(args.plot)
+    progress = Progress.for_args(args)
+    try:
+        res = size_scaling(args.target, parse_set(args.set), lengths=args.lengths, exponents=args.exponents,
+                           fraction=args.fraction, dt=args.dt, t_transient=args.t_transient,
+                           t_align=args.t_align, t_total=args.t_total, seed=args.seed, progress=progress,
+                           workers=args.workers, scheduler=args.scheduler, out=args.out)
+    finally:
+        progress.close()
+    if res.reused:
+        print(f"reused {len(res.reused)} length(s) from {args.out}: {', '.join(f'{v:g}' for v in res.reused)}",
+              file=sys.stderr)
+    if args.plot:
+        plot_scaling(res, args.plot)
+    d = res.to_dict()
+    if args.json:
+        print(json.dumps(d))
+        return 0
+    print(f"{res.target}: size scaling over L = {', '.join(f'{v:g}' for v in res.lengths)} ({res.wall_s:.1f} s)")
+    print(f"{'L':>8s} {'n':>6s} {'K':>4s} {'n_pos':>6s} {'D_KY':>8s} {'h_KS':>8s} {'lambda1':>9s}")
+    for i, L in enumerate(res.lengths):
+        ky = d["kaplan_yorke_dimension"][i]
+        print(f"{L:8g} {d['grid_points'][i]:6d} {len(d['exponents'][i]):4d} {d['n_positive'][i]:6d} "
+              f"{'none' if ky is None else f'{ky:.3f}':>8s} {d['ks_entropy'][i]:8.4f} {d['max_exponent'][i]:9.5f}")
+    for m, fit in d["fits"].items():
+        if fit is None:
+            print(f"{m}: no fit (Kaplan-Yorke dimension beyond the computed exponents: use more)")
+        else:
+            err = "(no error from two lengths)" if fit["slope_stderr"] is None else f"± {fit['slope_stderr']:.2g}"
+            print(f"{m}: slope {fit['slope']:.4g} {err} per unit length, "
+                  f"intercept {fit['intercept']:.3g}, r² = {fit['r2']:.4f}")
+    return 0

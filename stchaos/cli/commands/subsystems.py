@@ -1,0 +1,192 @@
+"""``stchaos subsystems FILE.h5``: spectra of windows of s adjacent sites of a field, and their scaling with s."""
+
+from __future__ import annotations
+
+import json
+import time
+
+from stchaos.errors import InputError
+from stchaos.cli.common import finite_float
+from stchaos.cli.commands.estimate import _clean
+
+
+def _sizes(text):
+    import argparse
+
+    try:
+        sizes = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"takes comma-separated integers, got {text!r}") from None
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError(f"sizes must be positive integers, got {text!r}")
+    return sizes
+
+
+def register(sub):
+    p = sub.add_parser(
+        "subsystems", help="subsystem Lyapunov spectra of a space-time field",
+        description="Split a (time, space) field into windows of s adjacent sites, estimate each window's "
+                    "Lyapunov spectrum from the data (local linear fits, TISEAN lyap_spec), at several "
+                    "placements, and fit the number of positive exponents and the largest exponent against s.")
+    p.add_argument("file", help="HDF5 file: what 'stchaos simulate' writes, or any file with a (time, space) "
+                                "dataset (spectra from the data); or a scene or system name (spectra from the "
+                                "tangent dynamics truncated to each window)")
+    p.add_argument("--field", default="rho", help="field of a simulation file (default rho)")
+    p.add_argument("--dataset", metavar="PATH", help="any (time, space) dataset (overrides --field)")
+    p.add_argument("--sizes", type=_sizes, default=[1, 2, 4, 8, 16], metavar="S1,S2,...",
+                   help="window sizes in sites (default 1,2,4,8,16)")
+    p.add_argument("--placements", type=int, default=4, metavar="P", help="windows per size (default 4)")
+    p.add_argument("--dt", type=finite_float, help="time between rows (default: save_every or the spacing of t)")
+    p.add_argument("--skip", type=int, default=0, metavar="N", help="leave out the first N rows (a transient)")
+    p.add_argument("--no-wrap", action="store_true", help="the domain is not periodic: windows do not wrap around")
+    p.add_argument("--dim", type=int, default=1, metavar="M", help="delays per site (default 1: no embedding)")
+    p.add_argument("--delay", type=int, default=1, metavar="TAU", help="delay in samples (default 1)")
+    p.add_argument("--step", type=int, default=1, help="samples per fitted tangent map (default 1)")
+    p.add_argument("--neighbours", type=int, metavar="K", help="neighbours per local fit (default max(30, 2 (D + 1)))")
+    p.add_argument("--theiler", type=int, default=0, metavar="W", help="Theiler window in samples (default 0)")
+    p.add_argument("--plot", metavar="FILE.png", help="draw both scalings against s")
+    tg = p.add_argument_group("tangent dynamics (when FILE is a scene or system)")
+    tg.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
+    tg.add_argument("--exponents", type=int, metavar="K", help="exponents per window (default: all)")
+    tg.add_argument("--t-total", type=finite_float, metavar="T", help="averaging time per window")
+    tg.add_argument("--t-transient", type=finite_float, metavar="T")
+    tg.add_argument("--t-align", type=finite_float, metavar="T")
+    tg.add_argument("--seed", type=int)
+    tg.add_argument("--initial", metavar="FILE.h5", help="start from the last frame of a simulation file")
+    tg.add_argument("--rescaled-plot", metavar="FILE.png", help="subsystem spectra against j/s on one plot")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=run)
+
+
+def _fit(f):
+    return None if f is None else f.to_dict()
+
+
+def to_dict(res, series, wall: float, skip: int = 0) -> dict:
+    """The JSON contract of ``stchaos subsystems --json``."""
+    units = "per sample" if series.dt is None else "per time unit"
+    return _clean({
+        "sizes": res.sizes,
+        "placements": [p.tolist() for p in res.placements],
+        "spectra": [s.tolist() for s in res.spectra],
+        "spectra_stderr": [e.tolist() for e in res.stderr],
+        "n_positive": {"mean": res.n_positive_mean, "spread": res.n_positive_spread, "values": res.n_positive},
+        "max_exponent": {"mean": res.max_exponent_mean, "spread": res.max_exponent_spread,
+                         "values": res.max_exponent},
+        "fits": {"n_positive": _fit(res.fit_n_positive), "max_exponent": _fit(res.fit_max_exponent)},
+        "parameters_used": {**res.parameters, "dt_source": series.dt_source, "source": series.source,
+                            "skipped_rows": skip},
+        "units": units,
+        "n_points": int(res.parameters["n_times"]),
+        "wall_s": wall,
+    })
+
+
+def plot(d: dict, path) -> None:
+    """Two panels against s: positive exponents and the largest exponent, with the fitted lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    s = np.asarray(d["sizes"], dtype=float)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
+    for ax, key, label in ((axes[0], "n_positive", "positive exponents"),
+                           (axes[1], "max_exponent", f"largest exponent ({d['units']})")):
+        mean = np.asarray(d[key]["mean"], dtype=float)
+        spread = np.asarray(d[key]["spread"], dtype=float)
+        ax.errorbar(s, mean, yerr=spread, fmt="o", capsize=3, label="mean ± spread over placements")
+        fit = d["fits"][key]
+        if fit is not None:
+            xs = np.linspace(0, s.max() * 1.05, 50)
+            ax.plot(xs, fit["slope"] * xs + fit["intercept"], "-",
+                    label=f"slope {fit['slope']:.3g}, r² {fit['r2']:.3f}")
+        ax.set_xlabel("subsystem size s (sites)")
+        ax.set_ylabel(label)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"subsystem spectra: {d['parameters_used']['source']}", fontsize=9)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def print_table(d: dict, header: str | None = None) -> None:
+    p = d["parameters_used"]
+    print(header or f"subsystems of {p['source']}: {p['n_times']} times x {p['n_sites']} sites, "
+          f"{p['placements']} placements, {d['wall_s']:.1f} s; dt {p['dt']:g} ({p['dt_source']})")
+    print(f"{'s':>4s} {'positive':>10s} {'spread':>8s} {'largest':>12s} {'spread':>9s}   ({d['units']})")
+    for i, s in enumerate(d["sizes"]):
+        print(f"{s:4d} {d['n_positive']['mean'][i]:10.2f} {d['n_positive']['spread'][i]:8.2f} "
+              f"{d['max_exponent']['mean'][i]:12.5g} {d['max_exponent']['spread'][i]:9.2g}")
+    for key in ("n_positive", "max_exponent"):
+        f = d["fits"][key]
+        if f is not None:
+            err = "nan" if f["slope_stderr"] is None else f"{f['slope_stderr']:.2g}"
+            print(f"fit {key} = {f['slope']:.4g} (+- {err}) s + {f['intercept']:.4g}, r^2 {f['r2']:.3f}")
+
+
+def run(args) -> int:
+    from analysis.subsystems import subsystem_spectra
+    from analysis.validation import DataError
+
+    from stchaos.storage.files import check_writable
+    from stchaos.storage.series import read_field
+
+    for path in (args.plot, args.rescaled_plot):
+        if path:
+            check_writable(path)
+    if _is_model(args.file):
+        return _run_tangent(args)
+    series = read_field(args.file, field=args.field, dataset=args.dataset, dt=args.dt)
+    if args.skip:
+        if not 0 <= args.skip < series.data.shape[0] - 1:
+            raise InputError(f"--skip {args.skip} leaves no rows of the {series.data.shape[0]} in {series.source}")
+        series.data = series.data[args.skip:]
+    t0 = time.perf_counter()
+    try:
+        res = subsystem_spectra(series.data, args.sizes, placements=args.placements, dt=series.dt,
+                                periodic=not args.no_wrap, dim=args.dim, delay=args.delay, step=args.step,
+                                neighbours=args.neighbours, theiler=args.theiler)
+    except DataError as err:
+        raise InputError(str(err)) from None
+    d = to_dict(res, series, time.perf_counter() - t0, args.skip)
+    if args.plot:
+        plot(d, args.plot)
+    if args.json:
+        print(json.dumps(d))
+    else:
+        print_table(d)
+    return 0
+
+
+def _is_model(name: str) -> bool:
+    from stchaos.models.scenes import is_scene
+    from stchaos.models.systems import SYSTEMS
+
+    return not name.endswith((".h5", ".hdf5")) and (is_scene(name) or name in SYSTEMS)
+
+
+def _run_tangent(args) -> int:
+    import stchaos.storage.files as io
+    from stchaos.run.subsystems_tangent import plot_rescaled, tangent_subsystems
+    from stchaos.cli.common import Progress, parse_set
+
+    progress = Progress.for_args(args)
+    try:
+        d = tangent_subsystems(args.file, parse_set(args.set), sizes=args.sizes, placements=args.placements,
+                               exponents=args.exponents, dt=args.dt, t_total=args.t_total,
+                               t_transient=args.t_transient, t_align=args.t_align, seed=args.seed,
+                               progress=progress,
+                               initial_state=io.last_state(args.initial) if args.initial else None)
+    finally:
+        progress.close()
+    if args.plot:
+        plot(d, args.plot)
+    if args.rescaled_plot:
+        plot_rescaled(d, args.rescaled_plot)
+    if args.json:
+        print(json.dumps(_clean(d)))
+        return 0
+    print_table(d, f"tangent subsystem spectra of {d['parameters_used']['source']}: "
+                   f"{d['parameters_used']['n_sites']} sites, {args.placements} placements, {d['wall_s']:.1f} s")
+    return 0

@@ -1,0 +1,126 @@
+"""The paper's figure of spatiotemporal chaos, by one call.
+
+One simulation of a scene; after its transient, the same trajectory gives
+(i) data-based subsystem spectra of the saved field (as the paper did with
+its data), (ii) subsystem spectra from the tangent dynamics truncated to the
+same windows, and (iii) the tangent-space spectrum of the whole system. The
+tangent runs start from the simulation's frame at the end of the transient,
+so they follow the very trajectory the data came from.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from stchaos.errors import InputError
+
+
+def reproduce(scene: str, out_dir, params=None, *, t_total: float = 600.0, t_skip: float = 200.0,
+              sizes=(1, 2, 4, 8, 16), placements: int = 2, field: str = "rho", window_time: float = 100.0,
+              spectrum_exponents: int = 16, spectrum_time: float = 300.0, progress=None) -> dict:
+    """Simulate ``scene`` and write the kymograph, both kinds of subsystem spectra and the spectrum.
+
+    Files in ``out_dir``: ``simulation.h5``, ``kymograph.png``, ``subsystems_data.png``,
+    ``subsystems_tangent.png``, ``subsystems_tangent_rescaled.png``, ``spectrum.h5``,
+    ``spectrum.png``, ``summary.json``. Returns the summary.
+    """
+    from analysis.subsystems import subsystem_spectra
+    from analysis.validation import DataError
+
+    import stchaos.storage.files as io
+    import stchaos.plots.fields.fields as plots
+    from stchaos.run.spectrum import lyapunov_spectrum
+    from stchaos.cli.commands.subsystems import plot as plot_subsystems
+    from stchaos.run.simulate import simulate
+    from stchaos.run.subsystems_tangent import plot_rescaled, tangent_subsystems
+
+    start = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    io.check_writable(out / "summary.json")
+    if not 0 <= t_skip < t_total:
+        raise InputError(f"the transient t_skip={t_skip:g} must be shorter than t_total={t_total:g}")
+    say = progress or (lambda phase, done, total: None)
+
+    sim = simulate(scene, params, t_total=t_total, out=out / "simulation.h5", progress=progress)
+    data = io.read_simulation(out / "simulation.h5")
+    plots.kymograph(data, out / "kymograph.png", title=f"{scene}")
+    times = np.asarray(sim.times)
+    first = int(np.searchsorted(times, t_skip - 1e-9))
+    if field not in data:
+        raise InputError(f"field {field!r} is not in the simulation; fields: {', '.join(sim.field_names)}")
+    start_state = np.concatenate([data[name][first] for name in sim.field_names])
+    save_every = sim.numerics["save_every"]
+
+    say("data subsystems", 0, 1)
+    try:
+        ds = subsystem_spectra(data[field][first:], list(sizes), placements=placements, dt=save_every)
+    except DataError as err:
+        raise InputError(f"data-based subsystem spectra: {err}") from None
+    fit = lambda f: None if f is None else f.to_dict()  # noqa: E731
+    data_sub = {
+        "method": "data", "field": field, "sizes": [int(s) for s in ds.sizes],
+        "spectra": [s.tolist() for s in ds.spectra],
+        "n_positive": {"mean": ds.n_positive_mean.tolist(), "spread": ds.n_positive_spread.tolist(),
+                       "values": ds.n_positive.tolist()},
+        "max_exponent": {"mean": ds.max_exponent_mean.tolist(), "spread": ds.max_exponent_spread.tolist(),
+                         "values": ds.max_exponent.tolist()},
+        "fits": {"n_positive": fit(ds.fit_n_positive), "max_exponent": fit(ds.fit_max_exponent)},
+        "units": "per time unit", "parameters_used": {"source": f"{scene} ({field}, data)"},
+    }
+    plot_subsystems(data_sub, out / "subsystems_data.png")
+
+    numerics = dict(t_transient=0.0, t_align=min(10.0, window_time / 4), t_total=window_time)
+    tan_sub = tangent_subsystems(scene, params, sizes=sizes, placements=placements, initial_state=start_state,
+                                 progress=progress, **numerics)
+    plot_subsystems(tan_sub, out / "subsystems_tangent.png")
+    plot_rescaled(tan_sub, out / "subsystems_tangent_rescaled.png")
+
+    spec = lyapunov_spectrum(scene, params, exponents=spectrum_exponents, initial_state=start_state,
+                             t_transient=0.0, t_align=min(20.0, spectrum_time / 4), t_total=spectrum_time,
+                             progress=progress)
+    io.write_spectrum(out / "spectrum.h5", spec)
+    _plot_spectrum(spec, out / "spectrum.png")
+
+    summary = {
+        "scene": scene, "parameters": sim.parameters, "t_total": t_total, "t_skip": t_skip,
+        "simulation": {"file": "simulation.h5", "frames": len(sim.times), "save_every": save_every},
+        "subsystems_data": data_sub, "subsystems_tangent": tan_sub, "spectrum": spec.to_dict(),
+        "files": sorted(p.name for p in out.iterdir()) + ["summary.json"],
+        "wall_s": time.perf_counter() - start,
+    }
+    (out / "summary.json").write_text(json.dumps(_finite(summary)))
+    return summary
+
+
+def _finite(obj):
+    """JSON has no NaN: replace non-finite floats by None."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def _plot_spectrum(spec, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    i = np.arange(spec.exponents.size) + 1
+    ax.errorbar(i, spec.exponents, yerr=2 * spec.stderr, fmt="o", ms=3, capsize=2)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("i")
+    ax.set_ylabel("exponent (per time unit)")
+    ax.set_title(f"tangent-space spectrum, {spec.numerics.get('scene') or spec.system}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,107 @@
+"""Scenes: a system with parameters, chosen effects and numerics, in a TOML file.
+
+Named scenes ship in this folder (``kymchaos``, ``pulse``, ...); a scene can
+also be the path of a user's TOML file with the same layout::
+
+    description = "one line"
+    system = "elastomer"
+    [parameters]      # any parameter of the system, effects included (booleans)
+    [numerics]        # scheme, dt, t_transient, t_align, t_total, qr_time or
+                      # qr_every, exponents, save_every, seed
+
+Overrides (``--set NAME=VALUE``) name a parameter or a numerics entry.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from stchaos.errors import InputError
+from stchaos.models.systems import SYSTEMS, System
+
+HERE = Path(__file__).resolve().parent
+
+#: numerics entries a scene may set, with their types
+NUMERICS = {
+    "scheme": str, "dt": float, "t_transient": float, "t_align": float, "t_total": float,
+    "qr_time": float, "qr_every": int, "exponents": int, "save_every": float, "seed": int,
+}
+
+
+@dataclass
+class Scene:
+    """A built system plus the numerics the scene asks for."""
+
+    name: str
+    description: str
+    system: System
+    numerics: dict = field(default_factory=dict)
+    source: str = ""
+
+
+def scene_names() -> list[str]:
+    return sorted(p.stem for p in HERE.glob("*.toml"))
+
+
+def is_scene(name: str) -> bool:
+    """A named scene or an existing .toml path."""
+    return name in scene_names() or name.endswith(".toml")
+
+
+def _read(name: str) -> tuple[dict, str]:
+    path = HERE / f"{name}.toml" if name in scene_names() else Path(name)
+    if not path.is_file():
+        raise InputError(f"scene file {name} does not exist; named scenes: {', '.join(scene_names())}")
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f), str(path)
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(f"scene file {path} is not valid TOML: {err}") from None
+
+
+def _numeric(name, value):
+    kind = NUMERICS[name]
+    try:
+        if kind is int:
+            as_float = float(value)
+            if not as_float.is_integer():
+                raise ValueError
+            return int(as_float)
+        return kind(value)
+    except (TypeError, ValueError):
+        raise InputError(f"numerics entry {name} must be {kind.__name__}, got {value!r}") from None
+
+
+def load_scene(name: str, overrides: dict | None = None) -> Scene:
+    """Load a named scene or a TOML path, with ``overrides`` of parameters or numerics."""
+    data, source = _read(name)
+    unknown = set(data) - {"description", "system", "parameters", "numerics"}
+    if unknown:
+        raise InputError(f"scene {name}: unknown section(s) {', '.join(sorted(unknown))}")
+    system_name = data.get("system")
+    if system_name not in SYSTEMS:
+        raise InputError(f"scene {name}: system must be one of {', '.join(SYSTEMS)}, got {system_name!r}")
+    spec = SYSTEMS[system_name]
+    params = dict(data.get("parameters", {}))
+    numerics = dict(data.get("numerics", {}))
+    for key in numerics:
+        if key not in NUMERICS:
+            raise InputError(f"scene {name}: unknown numerics entry '{key}'; known: {', '.join(NUMERICS)}")
+    known_params = {p.name for p in spec.params}
+    for key, value in (overrides or {}).items():
+        if key in known_params:
+            params[key] = value
+        elif key in NUMERICS:
+            numerics[key] = value
+        else:
+            raise InputError(
+                f"unknown entry '{key}' for scene {Path(name).stem}: not a parameter of {system_name} "
+                f"({', '.join(sorted(known_params))}) nor a numerics entry ({', '.join(NUMERICS)})"
+            )
+    numerics = {k: _numeric(k, v) for k, v in numerics.items()}
+    return Scene(
+        name=Path(name).stem, description=str(data.get("description", "")),
+        system=spec.build(params), numerics=numerics, source=source,
+    )

@@ -1,0 +1,339 @@
+"""Extensive chaos: tangent-space spectra of whole systems of growing length.
+
+For each length the grid spacing stays that of the scene (or system), the
+spectrum is computed by :func:`stchaos.run.spectrum.lyapunov_spectrum`, and the
+number of positive exponents, the Kaplan–Yorke dimension, the
+Kolmogorov–Sinai entropy and the largest exponent are fitted against length.
+Extensive chaos shows as straight lines through (near) the origin and as the
+collapse of the spectra, plotted against i/L, onto one Lyapunov density.
+
+References
+----------
+.. [1] D. Ruelle, "Large volume limit of the distribution of characteristic
+   exponents in turbulence", Commun. Math. Phys. 87, 287 (1982).
+.. [2] H.-l. Yang, K. A. Takeuchi, F. Ginelli, H. Chaté, G. Radons, PRL 102,
+   074102 (2009): KS, extensive chaos and the Lyapunov density.
+.. [3] A. Karimi, M. R. Paul, Chaos 20, 043105 (2010).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from analysis.line_fits import linear_fit
+
+from stchaos.errors import InputError
+
+#: the per-length quantities that are fitted against length
+MEASURES = ("n_positive", "kaplan_yorke_dimension", "ks_entropy", "max_exponent")
+
+
+@dataclass
+class ScalingResult:
+    """Spectra against system length, the derived measures and their linear fits."""
+
+    target: str
+    lengths: list
+    grid_points: list
+    spectra: list = field(default_factory=list)   # SpectrumResult per length
+    fits: dict = field(default_factory=dict)       # measure -> LinearFit or None
+    wall_s: float = 0.0
+    reused: list = field(default_factory=list)     # lengths taken from an existing out file, not recomputed
+
+    def measures(self) -> dict:
+        return {m: [getattr(r, m) if m != "max_exponent" else float(r.exponents[0]) for r in self.spectra]
+                for m in MEASURES}
+
+    def to_dict(self) -> dict:
+        meas = self.measures()
+        return {
+            "target": self.target,
+            "lengths": self.lengths,
+            "grid_points": self.grid_points,
+            "exponents": [r.exponents.tolist() for r in self.spectra],
+            "stderr": [r.stderr.tolist() for r in self.spectra],
+            **meas,
+            "fits": {m: (f.to_dict() if f is not None else None) for m, f in self.fits.items()},
+            "density": [{"i_over_L": ((np.arange(r.exponents.size) + 1) / L).tolist(),
+                         "exponents": r.exponents.tolist()} for L, r in zip(self.lengths, self.spectra)],
+            "numerics": [r.numerics for r in self.spectra],
+            "wall_s": self.wall_s,
+            "reused": self.reused,
+        }
+
+
+def _parse_lengths(lengths) -> list[float]:
+    if isinstance(lengths, str):
+        try:
+            lengths = [float(v) for v in lengths.split(",") if v.strip()]
+        except ValueError:
+            raise InputError(f"--lengths takes comma-separated numbers, got {lengths!r}") from None
+    lengths = sorted(set(float(v) for v in lengths))
+    if len(lengths) < 2:
+        raise InputError("give at least two different lengths to fit against")
+    if any(not (math.isfinite(v) and v > 0) for v in lengths):
+        raise InputError(f"lengths must be positive, got {lengths}")
+    names = [f"{v:g}" for v in lengths]  # the names of the lengths' groups in an --out file
+    for a, b in zip(names, names[1:]):
+        if a == b:
+            raise InputError(f"lengths {a} and {b} are the same to 6 significant digits; give lengths that differ")
+    return lengths
+
+
+def size_scaling(target: str, params: dict | None = None, *, lengths, exponents: int | None = None,
+                 fraction: float | None = None, progress=None, scheduler=None, workers: int | None = None,
+                 out=None, **numerics) -> ScalingResult:
+    """Spectra of ``target`` at each length (fixed grid spacing) and fits against length.
+
+    Parameters
+    ----------
+    target : str
+        Scene or system with parameters ``length`` and ``n``.
+    params : dict, optional
+        Overrides (not ``length`` or ``n``, which this function sets).
+    lengths : sequence of float or "L1,L2,..."
+    exponents : int, optional
+        Number of exponents at every length.
+    fraction : float, optional
+        Or the leading fraction of the tangent dimension at each length.
+    progress : callable, optional
+        ``progress(phase, done, total)``: per length and phase when
+        sequential, ``("lengths", done, total)`` on a cluster.
+    scheduler : str, optional
+        Compute the lengths as points of a sweep (:mod:`stchaos.run.sweep`) on the
+        dask cluster at this address.
+    workers : int, optional
+        Or on an embedded dask LocalCluster with this many worker processes.
+        Without ``scheduler`` and ``workers`` the lengths run one after
+        another in this process (the default). The result is the same either
+        way (same seeds, same numerics).
+    out : path, optional
+        HDF5 file (:func:`stchaos.storage.files.write_scaling`) rewritten after every
+        length, so that a killed or failed run keeps the lengths it finished.
+        If it exists, it must hold a run with the same settings (lengths may
+        differ): its complete lengths are reused, not recomputed, so a rerun
+        resumes and more lengths extend it.
+    **numerics
+        dt, t_transient, t_align, t_total, qr_every, seed, tol, scheme.
+
+    Raises
+    ------
+    InputError
+        Bad lengths, parameters or numerics, or an ``out`` file of another
+        run (all checked before computing).
+    IntegrationError
+        A length blew up (the message names the length, and ``out`` where
+        the lengths before it are kept).
+    """
+    import stchaos.storage.files as io
+    from stchaos.run.spectrum import resolve_target
+
+    start = time.perf_counter()
+    lengths = _parse_lengths(lengths)
+    params = dict(params or {})
+    if "length" in params or "n" in params:
+        raise InputError("length and n are set by --lengths (at the scene's grid spacing); do not --set them")
+    if (exponents is None) == (fraction is None):
+        raise InputError("give exactly one of --exponents K or --fraction F")
+    if fraction is not None and not 0 < fraction <= 1:
+        raise InputError(f"--fraction must be in (0, 1], got {fraction}")
+    system, _, _ = resolve_target(target, params)
+    if "length" not in system.values or "n" not in system.values:
+        raise InputError(f"{target} has no length and n parameters to scale")
+    dx = system.values["length"] / system.values["n"]
+    plan = []  # (L, n, overrides, k) per length, all checked before anything is computed
+    for L in lengths:
+        n = max(8, int(round(L / dx)))
+        sized = {**params, "length": L, "n": n}
+        sys_L, _, _ = resolve_target(target, sized)
+        k = exponents if exponents is not None else max(1, math.ceil(fraction * sys_L.kernels.tangent_dim))
+        if k > sys_L.kernels.tangent_dim:
+            raise InputError(f"{k} exponents asked at length {L:g}, but its tangent dimension is {sys_L.kernels.tangent_dim}")
+        plan.append((L, n, sized, k))
+    settings = _settings(target, params, exponents, fraction, numerics)
+    done = _reusable(out, settings, plan) if out is not None else {}
+    record = _Record(target, out, settings, done)
+    todo = [entry for entry in plan if entry[0] not in done]
+    if scheduler is None and workers is None:
+        _in_process(target, todo, numerics, progress, record)
+    else:
+        _on_cluster(target, todo, numerics, scheduler, workers, progress, record)
+    result = record.result()
+    result.reused = sorted(done)
+    result.fits = _fits(result)
+    result.wall_s = time.perf_counter() - start
+    if out is not None:
+        io.write_scaling(out, result, settings, "complete")
+    return result
+
+
+def _fits(result) -> dict:
+    """Each measure fitted against length (None where a value is missing: a Kaplan-Yorke
+    dimension beyond the computed exponents; empty below two lengths)."""
+    if len(result.lengths) < 2:
+        return {}
+    return {m: None if any(v is None for v in values) else linear_fit(result.lengths, values)
+            for m, values in result.measures().items()}
+
+
+def _settings(target, params, exponents, fraction, numerics) -> dict:
+    """What every length of a run shares, as JSON values (compared on resume)."""
+    shared = {"target": target, "params": params, "exponents": exponents, "fraction": fraction,
+              "numerics": {k: v for k, v in numerics.items() if v is not None}}
+    return json.loads(json.dumps(shared, default=str))
+
+
+def _reusable(out, settings, plan) -> dict:
+    """The complete lengths of an existing ``out`` file that this run would compute the same way."""
+    import stchaos.storage.files as io
+
+    io.check_writable(out)
+    if not Path(out).exists():
+        return {}
+    old, done = io.read_scaling(out)
+    if old != settings:
+        diff = ", ".join(f"{key}: {old.get(key)!r} there, {settings[key]!r} now"
+                         for key in settings if old.get(key) != settings[key])
+        raise InputError(f"{out} holds a scaling run with other settings ({diff}); give another --out "
+                         "or the same settings to resume it")
+    sizes = {L: (n, k) for L, n, _, k in plan}
+    dropped = [L for L in sorted(done) if L not in sizes]
+    if dropped:  # rewriting the file without them would lose them
+        raise InputError(f"{out} holds lengths {', '.join(f'{L:g}' for L in dropped)} that --lengths leaves out; "
+                         "include them (the run then extends the file) or give another --out")
+    return {L: entry for L, entry in done.items() if sizes[L] == (entry[0], entry[1].exponents.size)}
+
+
+class _Record:
+    """The lengths done so far, written to ``out`` (if any) after each one."""
+
+    def __init__(self, target, out, settings, done):
+        self.target, self.out, self.settings = target, out, settings
+        self.done = dict(done)  # length -> (n, SpectrumResult)
+
+    def result(self) -> ScalingResult:
+        lengths = sorted(self.done)
+        return ScalingResult(target=self.target, lengths=lengths, grid_points=[self.done[L][0] for L in lengths],
+                             spectra=[self.done[L][1] for L in lengths])
+
+    def add(self, L, n, res) -> None:
+        self.done[L] = (n, res)
+        self._write("running")
+
+    def failed(self, L, n, err):
+        """The IntegrationError to raise for length ``L``, after writing what was computed."""
+        from stchaos.errors import IntegrationError
+
+        message = f"length {L:g}: {err}"
+        if self.out is not None:
+            partial = getattr(err, "partial", None)
+            self._write(f"failed: {message}", None if partial is None else (L, n, partial))
+            kept = len(self.done)
+            message += f"; the {kept} complete length{'s' if kept != 1 else ''} {'are' if kept != 1 else 'is'} in {self.out}"
+        new = IntegrationError(message, getattr(err, "time", math.nan), getattr(err, "completed", 0))
+        new.partial = getattr(err, "partial", None)
+        return new
+
+    def _write(self, status, failed=None):
+        import stchaos.storage.files as io
+
+        if self.out is None:
+            return
+        result = self.result()
+        result.fits = _fits(result)
+        io.write_scaling(self.out, result, self.settings, status, failed)
+
+
+def _in_process(target, plan, numerics, progress, record) -> None:
+    """The lengths of ``plan`` one after another in this process."""
+    from stchaos.run.spectrum import lyapunov_spectrum
+    from stchaos.errors import IntegrationError
+
+    for L, n, sized, k in plan:
+        stage = (lambda phase, done, total, L=L: progress(f"L={L:g} {phase}", done, total)) if progress else None
+        try:
+            res = lyapunov_spectrum(target, sized, exponents=k, progress=stage, **numerics)
+        except IntegrationError as err:
+            raise record.failed(L, n, err) from None
+        record.add(L, n, res)
+
+
+def _on_cluster(target, plan, numerics, scheduler, workers, progress, record) -> None:
+    """The lengths of ``plan`` as sweep points on a dask cluster, recorded as each finishes."""
+    from solvers.schemes import IntegrationError
+
+    from stchaos.run.sweep import PointTask, check_cluster, check_point, run_points
+
+    check_cluster(scheduler, workers)
+    numerics = {k: v for k, v in numerics.items() if v is not None}
+    tasks = []
+    for L, n, sized, k in plan:
+        task = PointTask(group=f"L={L:g}", values={"length": L, "n": n}, params=sized,
+                         numerics={**numerics, "exponents": k})
+        try:
+            check_point(target, task.params, task.numerics, "spectrum")
+        except InputError as err:
+            raise InputError(f"length {L:g}: {err}") from None
+        tasks.append(task)
+
+    def finished(index, outcome):
+        if outcome.status == "complete":
+            L, n, _, _ = plan[index]
+            record.add(L, n, outcome.result)
+
+    outcomes = run_points(target, tasks, measure="spectrum", scheduler=scheduler, workers=workers,
+                          progress=(lambda phase, done, total: progress("lengths", done, total)) if progress else None,
+                          on_outcome=finished)
+    for (L, n, _, _), outcome in zip(plan, outcomes):
+        if outcome.status != "complete":
+            if outcome.error_type == "IntegrationError":
+                err = IntegrationError(outcome.message, math.nan, 0)
+                err.partial = outcome.result  # what the point computed before it failed (or None)
+                raise record.failed(L, n, err)
+            message = f"length {L:g}: {outcome.message}"
+            if outcome.error_type == "InputError":
+                raise InputError(message)
+            raise RuntimeError(message)
+
+
+def plot_scaling(result: ScalingResult, path) -> None:
+    """Four panels: n_positive, D_KY, h_KS against L with fits, and the density collapse."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    meas = result.measures()
+    L = np.array(result.lengths)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+    for ax, m, label in zip(axes.flat[:3], MEASURES[:3], ("positive exponents", "Kaplan-Yorke dimension",
+                                                           "KS entropy")):
+        vals = np.array([np.nan if v is None else v for v in meas[m]], dtype=float)
+        ax.plot(L, vals, "o")
+        fit = result.fits.get(m)
+        if fit is not None:
+            xs = np.linspace(0, L.max() * 1.05, 50)
+            ax.plot(xs, fit.slope * xs + fit.intercept, "-",
+                    label=f"slope {fit.slope:.3g} ± {fit.slope_stderr:.2g}, r² = {fit.r2:.3f}")
+            ax.legend(fontsize=8)
+        ax.set_xlabel("L")
+        ax.set_ylabel(label)
+    ax = axes.flat[3]
+    for Lk, res in zip(result.lengths, result.spectra):
+        i = np.arange(res.exponents.size) + 1
+        ax.plot(i / Lk, res.exponents, ".-", ms=3, label=f"L = {Lk:g}")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("i / L")
+    ax.set_ylabel("exponent")
+    ax.set_title("Lyapunov density")
+    ax.legend(fontsize=7)
+    fig.suptitle(f"{result.target}: size scaling")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
