@@ -32,7 +32,7 @@ def reproduce(scene: str, out_dir, params=None, *, t_total: float = 600.0, t_ski
     from analysis.validation import DataError
 
     import stchaos.storage.files as io
-    import stchaos.plots.fields.fields as plots
+    import stchaos.plots.fields as plots
     from stchaos.run.spectrum import lyapunov_spectrum
     from stchaos.cli.commands.subsystems import plot as plot_subsystems
     from stchaos.run.simulate import simulate

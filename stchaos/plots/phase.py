@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from stchaos.errors import InputError
-from stchaos.plots.fields.fields import _pyplot
+from stchaos.plots.fields import _pyplot
 
 #: colour and short label of each class (Okabe-Ito colours where possible)
 PHASE_STYLE = {

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from stchaos.elastomer.linear_stability import PHASE_CLASSES
-from stchaos.plots.fields.fields import _pyplot
+from stchaos.plots.fields import _pyplot
 
 #: one colour per phase class (colour-blind friendly, Okabe-Ito)
 CLASS_COLOURS = {1: "#0072B2", 2: "#E69F00", 3: "#D55E00", 4: "#56B4E9", 5: "#999999"}

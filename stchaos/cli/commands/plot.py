@@ -14,7 +14,7 @@ def register(sub):
 
 def run(args) -> int:
     import stchaos.storage.files as io
-    import stchaos.plots.fields.fields as plots
+    import stchaos.plots.fields as plots
 
     io.check_writable(args.output)
     data = io.read_simulation(args.file)
