@@ -421,7 +421,7 @@ def choose_dimension(x, delay: int, method: str = "fnn", *, max_dim: int = 10, t
     if not met:
         raise DataError(
             f"no embedding dimension up to {max_dim} meets the {method} criterion (threshold {thr:g}) at delay "
-            f"{delay}; give the dimension explicitly (--dim), or a smaller delay"
+            f"{delay}; give the dimension explicitly (dim=), or a smaller delay"
         )
     dims = np.arange(1, len(curve) + 1)
     return DimensionChoice(dim=len(curve), method=method, dims=dims, curve=np.array(curve), threshold=thr)

@@ -29,8 +29,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from analysis.divergence_curve import (HORIZON_START, N_BATCHES, LargestExponentResult, PairDistances, batch_of,
+                                       batch_sum, follow, followed_length, largest_exponent, plateau_level,
+                                       prepare)
 from analysis.neighbours import theiler_neighbours
-from analysis.rosenstein import HORIZON_START, N_BATCHES, PILOT_REFERENCES, LargestExponentResult, PairDistances, auto_horizon, batch_sum, fit_curve, is_saturated, plateau_level, prepare
 from analysis.line_fits import REGION_MIN_RISE, REGION_REL_TOL
 from analysis.validation import DataError, check_int, check_length, check_positive
 
@@ -49,12 +51,8 @@ def min_length(dim: int = 1, delay: int = 1, theiler: int = 0, horizon: int = HO
     more so that every reference point has that many candidates outside its
     Theiler window.
     """
-    dim = check_int(dim, "dim")
-    delay = check_int(delay, "delay")
-    theiler = check_int(theiler, "theiler", 0)
-    horizon = check_int(horizon, "horizon", 4)
-    k = check_int(max_neighbours, "max_neighbours")
-    return (dim - 1) * delay + horizon + 2 * theiler + k
+    base = followed_length(dim, delay, theiler, horizon)  # counts one candidate
+    return base - 1 + check_int(max_neighbours, "max_neighbours")
 
 
 def stretching_curve(dist_of: PairDistances, ref, nb, n_batches: int):
@@ -67,7 +65,7 @@ def stretching_curve(dist_of: PairDistances, ref, nb, n_batches: int):
     """
     horizon = dist_of.horizon
     refs, first = np.unique(ref, return_index=True)
-    batch = np.minimum((refs * n_batches) // (int(refs.max()) + 1), n_batches - 1)
+    batch = batch_of(refs, n_batches)
     bounds = np.append(first, ref.size)
     size = np.diff(bounds).astype(float)
     sums = np.zeros((n_batches, horizon))
@@ -148,21 +146,17 @@ def kantz(
     .. [1] H. Kantz, Phys. Lett. A 185, 77 (1994).
     .. [2] H. Kantz, T. Schreiber, "Nonlinear Time Series Analysis" (2004); TISEAN ``lyap_k``.
     """
-    arr, dt, emb, w, theiler_choice = prepare(x, dim, delay, theiler, dt, dim_method=dim_method,
-                                             delay_method=delay_method)
-    X = emb.vectors
-    nv = X.shape[0]
-    n_batches = check_int(n_batches, "n_batches", 2)
+    setup = prepare(x, dim, delay, theiler, dt, horizon, n_batches, dim_method=dim_method,
+                    delay_method=delay_method)
+    emb, w, h, X, nv = setup.embedding, setup.theiler, setup.horizon, setup.vectors, setup.n_vectors
     K = check_int(max_neighbours, "max_neighbours")
-    h_given = horizon is not None
-    h = check_int(horizon, "horizon", 4) if h_given else HORIZON_START
-    needed = min_length(emb.dim, emb.delay, w, h, K)
-    check_length(arr.shape[0], needed, f"Kantz's method (dim={emb.dim}, delay={emb.delay}, theiler={w}, "
-                 f"horizon={h}, max_neighbours={K})",
+    check_length(setup.series.shape[0], min_length(emb.dim, emb.delay, w, h, K),
+                 f"Kantz's method (dim={emb.dim}, delay={emb.delay}, theiler={w}, horizon={h}, max_neighbours={K})",
                  "use a longer series, or a smaller dim, delay, theiler window, horizon or max_neighbours")
-    h_max = h if h_given else max(h, nv // 4)
-
     plateau = plateau_level(X, "log_mean")
+    rank = min(EPS_RANK, K) - 1
+    eps_given = None if eps is None else check_positive(eps, "eps")
+    eps_choice = "given" if eps is not None else f"automatic: median distance to the {rank + 1}th neighbour"
     found = {}
 
     def curve_at(h, stride=1):
@@ -185,33 +179,11 @@ def kantz(
                             "use a larger eps")
         row, col = np.nonzero(mask)
         found.update(eps=eps_v, n_ref=n_ref, n_pairs=row.size)
-        dist_of = PairDistances(arr, h, emb.dim, emb.delay)
-        return stretching_curve(dist_of, q[row], J[row, col], n_batches)
+        dist_of = PairDistances(setup.series, h, emb.dim, emb.delay)
+        return stretching_curve(dist_of, q[row], J[row, col], setup.n_batches)
 
-    rank = min(EPS_RANK, K) - 1
-    eps_given = None if eps is None else check_positive(eps, "eps")
-    eps_choice = "given" if eps is not None else f"automatic: median distance to the {rank + 1}th neighbour"
-    if not h_given:
-        h = auto_horizon(curve_at, h, h_max, plateau, nv)
-    sums, counts = curve_at(h)
-    eps_v, n_ref = found["eps"], found["n_ref"]
-    steps = np.arange(sums.shape[1])
-    curve, n_pairs, region, fit, choice, unc = fit_curve(steps, sums, counts, fit_region, dt,
-                                                         rel_tol=rel_tol, min_rise=min_rise)
-    params = {
-        **emb.describe(),
-        "theiler": w, "theiler_choice": theiler_choice,
-        "eps": eps_v, "eps_choice": eps_choice, "max_neighbours": K,
-        "mean_neighbours": found["n_pairs"] / n_ref, "n_reference": n_ref,
-        "horizon": int(curve.size), "horizon_choice": "given" if h_given else
-        f"automatic: doubled from 32 until the curve saturates (on every {max(1, nv // PILOT_REFERENCES)}th "
-        "reference point)",
-        "fit_region": list(region), "fit_region_choice": choice,
-        "dt": dt, "n_batches": n_batches, "norm": "euclidean", "plateau_level": plateau,
-    }
-    return LargestExponentResult(
-        method="kantz", exponent=fit.slope / dt, uncertainty=unc, steps=steps[: curve.size],
-        curve=curve, n_pairs=n_pairs, fit_region=region, fit=fit, region_choice=choice,
-        saturated=is_saturated(curve, plateau), dt=dt, embedding=emb, theiler=w,
-        theiler_choice=theiler_choice, n_points=int(arr.shape[0]), parameters=params, n_batches=n_batches,
-    )
+    sums, counts = follow(setup, curve_at, plateau)
+    neighbourhoods = {"eps": found["eps"], "eps_choice": eps_choice, "max_neighbours": K,
+                      "mean_neighbours": found["n_pairs"] / found["n_ref"], "n_reference": found["n_ref"]}
+    return largest_exponent("kantz", setup, sums, counts, plateau, fit_region=fit_region, rel_tol=rel_tol,
+                            min_rise=min_rise, neighbour_parameters=neighbourhoods)

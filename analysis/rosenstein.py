@@ -23,103 +23,14 @@ References
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from analysis.embedding import Embedding, embed, mean_period
+from analysis.divergence_curve import (HORIZON_START, N_BATCHES, LargestExponentResult, PairDistances, batch_of,
+                                       batch_sum, follow, followed_length, largest_exponent, plateau_level,
+                                       prepare)
 from analysis.neighbours import theiler_neighbours
-from analysis.line_fits import REGION_MIN_RISE, REGION_REL_TOL, LinearFit, linear_fit, linear_region
-from analysis.validation import DataError, as_multivariate, check_int, check_length, check_positive
-
-#: Number of contiguous batches of reference points for the error bar.
-N_BATCHES = 10
-#: First horizon tried when the horizon is automatic (doubled until the curve saturates).
-HORIZON_START = 32
-#: The curve counts as saturated once within this fraction of its rise of the plateau level.
-SATURATION_FRACTION = 0.1
-
-
-@dataclass
-class LargestExponentResult:
-    """A largest-exponent estimate from a divergence curve (Rosenstein or Kantz).
-
-    Attributes
-    ----------
-    method : str
-        ``"rosenstein"`` or ``"kantz"``.
-    exponent : float
-        Slope of the curve in :attr:`fit_region`, per time unit (per sample
-        when ``dt = 1``).
-    uncertainty : float
-        Standard error of :attr:`exponent`: the spread of the slopes of
-        :attr:`n_batches` curves, each from a contiguous block of reference
-        points, fitted over the same region.
-    steps : ndarray of int
-        ``k = 0 .. horizon - 1``.
-    curve : ndarray
-        Mean log divergence at each step (nats).
-    n_pairs : ndarray of int
-        Reference points averaged at each step.
-    fit_region : (int, int)
-        ``[start, stop)`` in steps.
-    fit : LinearFit
-        The least-squares line over the region (slope per step).
-    region_choice : str
-        ``"given"`` or how it was found automatically.
-    saturated : bool
-        Whether the curve reached its plateau within the horizon.
-    dt : float
-    embedding : Embedding
-        Dimension and delay with their automatic choices (vectors kept).
-    theiler : int
-    theiler_choice : str
-    n_points : int
-        Samples in the series.
-    parameters : dict
-        Every parameter actually used, automatic choices marked.
-    """
-
-    method: str
-    exponent: float
-    uncertainty: float
-    steps: np.ndarray = field(repr=False)
-    curve: np.ndarray = field(repr=False)
-    n_pairs: np.ndarray = field(repr=False)
-    fit_region: tuple
-    fit: LinearFit
-    region_choice: str
-    saturated: bool
-    dt: float
-    embedding: Embedding = field(repr=False)
-    theiler: int
-    theiler_choice: str
-    n_points: int
-    parameters: dict = field(repr=False)
-    n_batches: int = N_BATCHES
-
-    @property
-    def times(self) -> np.ndarray:
-        """:attr:`steps` times ``dt``."""
-        return self.steps * self.dt
-
-
-def prepare(x, dim, delay, theiler, dt, *, dim_method="fnn", delay_method="autocorrelation"):
-    """Shared front end of the divergence estimators: checks, embedding, Theiler window."""
-    arr = as_multivariate(x)
-    dt = 1.0 if dt is None else check_positive(dt, "dt")
-    if theiler is None:
-        w = max(mean_period(arr[:, c]) for c in range(arr.shape[1]))
-        w = min(w, arr.shape[0] // 4)
-        theiler_choice = "automatic: mean period (Rosenstein et al. 1993)"
-    else:
-        w = check_int(theiler, "theiler", 0)
-        theiler_choice = "given"
-    emb = embed(arr if arr.shape[1] > 1 else arr[:, 0], dim, delay, dim_method=dim_method,
-                delay_method=delay_method)
-    return arr, dt, emb, w, theiler_choice
-
+from analysis.line_fits import REGION_MIN_RISE, REGION_REL_TOL
+from analysis.validation import check_length
 
 def min_length(dim: int = 1, delay: int = 1, theiler: int = 0, horizon: int = HORIZON_START) -> int:
     """Shortest series :func:`rosenstein` accepts for these parameters.
@@ -129,59 +40,7 @@ def min_length(dim: int = 1, delay: int = 1, theiler: int = 0, horizon: int = HO
     reference point has a candidate outside its Theiler window (the count of
     nolds' ``lyap_r_len``).
     """
-    dim = check_int(dim, "dim")
-    delay = check_int(delay, "delay")
-    theiler = check_int(theiler, "theiler", 0)
-    horizon = check_int(horizon, "horizon", 4)
-    return (dim - 1) * delay + horizon + 2 * theiler + 1
-
-
-#: Values (pairs x steps x coordinates) handled per block of pairs (bounds memory to ~100 MB).
-PAIR_BLOCK_VALUES = 1 << 22
-
-
-class PairDistances:
-    """Distances ``|X_{a+k} - X_{b+k}|``, ``k = 0 .. horizon - 1``, for blocks of pairs.
-
-    ``X`` are the delay vectors of ``base`` (shape ``(n, c)``) with ``dim``
-    delays at lag ``delay``: then ``|X_{a+k} - X_{b+k}|^2`` is the sum over
-    ``l < dim`` of ``e(k + l delay)``, with ``e(t) = |base_{a+t} - base_{b+t}|^2``,
-    so each pair reads ``horizon + (dim - 1) delay`` rows of ``base``
-    instead of ``dim * horizon``. The coordinates are stored transposed, so
-    that a pair's future values of one coordinate are a contiguous window
-    of a strided view: no index array of size pairs x horizon is built.
-    """
-
-    def __init__(self, base, horizon: int, dim: int = 1, delay: int = 1):
-        base = np.asarray(base, dtype=float)
-        base = base[:, None] if base.ndim == 1 else base
-        self.horizon = int(horizon)
-        self.dim, self.delay = int(dim), int(delay)
-        self.span = (self.dim - 1) * self.delay
-        self.channels = base.shape[1]
-        self.windows = np.lib.stride_tricks.sliding_window_view(
-            np.ascontiguousarray(base.T), self.horizon + self.span, axis=1)  # (c, n - h - span + 1, h + span)
-        self.block = max(1, PAIR_BLOCK_VALUES // ((self.horizon + self.span) * self.channels))
-
-    def __call__(self, a, b) -> np.ndarray:
-        """``(len(a), horizon)`` distances of the pairs ``(a, b)`` (vector indices)."""
-        e = np.zeros((a.size, self.horizon + self.span))
-        for c in range(self.channels):
-            w = self.windows[c]
-            diff = w[a] - w[b]
-            e += diff * diff
-        d2 = e[:, : self.horizon].copy()
-        for lag in range(1, self.dim):
-            d2 += e[:, lag * self.delay: lag * self.delay + self.horizon]
-        return np.sqrt(d2)
-
-
-def batch_sum(values: np.ndarray, batch: np.ndarray, n_batches: int) -> np.ndarray:
-    """Column sums of ``values`` (rows sorted by ``batch``) per batch: shape ``(n_batches, cols)``."""
-    out = np.zeros((n_batches, values.shape[1]))
-    present, first = np.unique(batch, return_index=True)
-    out[present] = np.add.reduceat(values, first, axis=0)
-    return out
+    return followed_length(dim, delay, theiler, horizon)
 
 
 def divergence_curve(dist_of: PairDistances, i, j, n_batches: int = N_BATCHES):
@@ -198,7 +57,7 @@ def divergence_curve(dist_of: PairDistances, i, j, n_batches: int = N_BATCHES):
     counts : ndarray, shape (n_batches, horizon)
     """
     horizon = dist_of.horizon
-    batch = np.minimum((i * n_batches) // (int(i.max()) + 1), n_batches - 1)
+    batch = batch_of(i, n_batches)
     sums = np.zeros((n_batches, horizon))
     counts = np.zeros((n_batches, horizon))
     for start in range(0, i.size, dist_of.block):
@@ -208,88 +67,6 @@ def divergence_curve(dist_of: PairDistances, i, j, n_batches: int = N_BATCHES):
         sums += batch_sum(np.log(np.where(pos, dist, 1.0)), batch[start:stop], n_batches)
         counts += batch_sum(pos.astype(float), batch[start:stop], n_batches)
     return sums, counts
-
-
-def plateau_level(X, kind: str = "log_mean") -> float:
-    """The level a divergence curve saturates at: pairs of independent points on the attractor.
-
-    Pairs ``(a, a + n/2)`` (half the series apart, hence uncorrelated) give
-    ``E ln|X_a - X_b|`` (``kind="mean_log"``, Rosenstein's curve) or
-    ``ln E|X_a - X_b|`` (``kind="log_mean"``, Kantz's curve).
-    """
-    nv = X.shape[0]
-    half = nv // 2
-    a = np.arange(0, half, max(1, half // 20000))
-    diff = X[a] - X[a + half]
-    d = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-    d = d[d > 0]
-    return float(np.mean(np.log(d))) if kind == "mean_log" else float(np.log(np.mean(d)))
-
-
-def is_saturated(curve: np.ndarray, plateau: float) -> bool:
-    """Whether ``curve`` came within 10% of its rise of the ``plateau`` level."""
-    rise = plateau - float(curve[0])
-    return rise > 0 and float(curve.max()) >= plateau - SATURATION_FRACTION * rise
-
-
-#: The automatic horizon is found on about this many reference points (then all are used).
-PILOT_REFERENCES = 2000
-
-
-def auto_horizon(curve_at, h: int, h_max: int, plateau: float, n_vectors: int) -> int:
-    """Double the horizon from ``h`` until the curve saturates (or reaches ``h_max``).
-
-    ``curve_at(h, stride)`` returns ``(sums, counts)`` of the curve for
-    every ``stride``-th reference point; the search uses about
-    :data:`PILOT_REFERENCES` of them, so it costs a fraction of the final curve.
-    """
-    stride = max(1, n_vectors // PILOT_REFERENCES)
-    while h < h_max:
-        sums, counts = curve_at(h, stride)
-        curve = sums.sum(axis=0) / np.maximum(counts.sum(axis=0), 1)
-        if is_saturated(curve, plateau):
-            break
-        h = min(2 * h, h_max)
-    return h
-
-
-def fit_curve(steps, sums, counts, fit_region, dt, *, rel_tol, min_rise):
-    """Choose (or check) the fit region and fit the overall and per-batch curves."""
-    total_counts = counts.sum(axis=0)
-    valid = total_counts > 0
-    h = int(np.argmin(valid)) if not valid.all() else valid.size
-    if h < 4:
-        raise DataError("fewer than 4 steps of the divergence curve have pairs; use a longer series")
-    curve = sums[:, :h].sum(axis=0) / total_counts[:h]
-    if fit_region is None:
-        start, stop = linear_region(curve, rel_tol=rel_tol, min_rise=min_rise)
-        choice = (f"automatic: longest straight stretch (RMS residual <= {rel_tol:g} of the rise, "
-                  f"rising >= {min_rise:g} of it)")
-    else:
-        try:
-            start, stop = (int(v) for v in fit_region)
-        except (TypeError, ValueError):
-            raise DataError(f"fit_region must be (start, stop) steps, got {fit_region!r}") from None
-        if not 0 <= start < stop <= h or stop - start < 2:
-            raise DataError(f"fit_region {fit_region} must satisfy 0 <= start < stop <= {h} "
-                            "with at least 2 steps")
-        choice = "given"
-    k = steps[start:stop].astype(float)
-    fit = linear_fit(k, curve[start:stop])
-    # per-batch slopes over the same region
-    nb = sums.shape[0]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        bc = sums[:, start:stop] / counts[:, start:stop]
-    slopes = []
-    for b in range(nb):
-        ok = np.isfinite(bc[b])
-        if ok.sum() >= 2:
-            slopes.append(np.polyfit(k[ok], bc[b][ok], 1)[0])
-    if len(slopes) >= 2:
-        uncertainty = float(np.std(slopes, ddof=1) / math.sqrt(len(slopes))) / dt
-    else:
-        uncertainty = float("nan")
-    return curve, total_counts[:h], (start, stop), fit, choice, uncertainty
 
 
 def rosenstein(
@@ -348,19 +125,12 @@ def rosenstein(
     ----------
     .. [1] M. T. Rosenstein, J. J. Collins, C. J. De Luca, Physica D 65, 117 (1993).
     """
-    arr, dt, emb, w, theiler_choice = prepare(x, dim, delay, theiler, dt, dim_method=dim_method,
-                                             delay_method=delay_method)
-    X = emb.vectors
-    series = arr  # the vectors are delays of these rows
-    nv = X.shape[0]
-    n_batches = check_int(n_batches, "n_batches", 2)
-    h_given = horizon is not None
-    h = check_int(horizon, "horizon", 4) if h_given else HORIZON_START
-    needed = min_length(emb.dim, emb.delay, w, h)
-    check_length(arr.shape[0], needed, f"Rosenstein's method (dim={emb.dim}, delay={emb.delay}, theiler={w}, "
-                 f"horizon={h})", "use a longer series, or a smaller dim, delay, theiler window or horizon")
-    h_max = h if h_given else max(h, nv // 4)
-
+    setup = prepare(x, dim, delay, theiler, dt, horizon, n_batches, dim_method=dim_method,
+                    delay_method=delay_method)
+    emb, w, h, X, nv = setup.embedding, setup.theiler, setup.horizon, setup.vectors, setup.n_vectors
+    check_length(setup.series.shape[0], min_length(emb.dim, emb.delay, w, h),
+                 f"Rosenstein's method (dim={emb.dim}, delay={emb.delay}, theiler={w}, horizon={h})",
+                 "use a longer series, or a smaller dim, delay, theiler window or horizon")
     plateau = plateau_level(X, "mean_log")
 
     def curve_at(h, stride=1):
@@ -369,26 +139,9 @@ def rosenstein(
         q = np.arange(0, n_traj, stride)
         d, j = theiler_neighbours(X[:n_traj], 1, w, queries=q)
         ok = j[:, 0] >= 0
-        return divergence_curve(PairDistances(series, h, emb.dim, emb.delay), q[ok], j[ok, 0], n_batches)
+        dist_of = PairDistances(setup.series, h, emb.dim, emb.delay)  # the vectors are delays of these rows
+        return divergence_curve(dist_of, q[ok], j[ok, 0], setup.n_batches)
 
-    if not h_given:
-        h = auto_horizon(curve_at, h, h_max, plateau, nv)
-    sums, counts = curve_at(h)
-    steps = np.arange(sums.shape[1])
-    curve, n_pairs, region, fit, choice, unc = fit_curve(steps, sums, counts, fit_region, dt,
-                                                         rel_tol=rel_tol, min_rise=min_rise)
-    params = {
-        **emb.describe(),
-        "theiler": w, "theiler_choice": theiler_choice,
-        "horizon": int(curve.size), "horizon_choice": "given" if h_given else
-        f"automatic: doubled from 32 until the curve saturates (on every {max(1, nv // PILOT_REFERENCES)}th "
-        "reference point)",
-        "fit_region": list(region), "fit_region_choice": choice,
-        "dt": dt, "n_batches": n_batches, "norm": "euclidean", "plateau_level": plateau,
-    }
-    return LargestExponentResult(
-        method="rosenstein", exponent=fit.slope / dt, uncertainty=unc, steps=steps[: curve.size],
-        curve=curve, n_pairs=n_pairs, fit_region=region, fit=fit, region_choice=choice,
-        saturated=is_saturated(curve, plateau), dt=dt, embedding=emb, theiler=w, theiler_choice=theiler_choice,
-        n_points=int(arr.shape[0]), parameters=params, n_batches=n_batches,
-    )
+    sums, counts = follow(setup, curve_at, plateau)
+    return largest_exponent("rosenstein", setup, sums, counts, plateau, fit_region=fit_region, rel_tol=rel_tol,
+                            min_rise=min_rise)

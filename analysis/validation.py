@@ -155,15 +155,17 @@ def batch_stderr(samples: np.ndarray, n_batches: int = 20) -> np.ndarray:
     -------
     ndarray, shape () or (k,)
 
+    See Also
+    --------
+    analysis.correlated.batch_means : the implementation (shared with the QR engine).
+
     References
     ----------
     .. [1] H. Flyvbjerg, H. G. Petersen, J. Chem. Phys. 91, 461 (1989).
     """
+    from analysis.correlated import batch_means
+
     s = np.asarray(samples, dtype=float)
-    n = s.shape[0]
-    b = min(n_batches, n)
-    if b < 2:
+    if min(n_batches, s.shape[0]) < 2:
         raise DataError("need at least 2 samples for an error bar")
-    size = n // b
-    means = s[: b * size].reshape(b, size, *s.shape[1:]).mean(axis=1)
-    return means.std(axis=0, ddof=1) / math.sqrt(b)
+    return batch_means(s, n_batches)[0]

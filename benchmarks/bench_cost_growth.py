@@ -63,11 +63,11 @@ SYSTEMS = {
 def build(name: str, n: int):
     """(stepper, state on the attractor or near it) of system ``name`` at ``n`` grid points (cached: copy y)."""
     from solvers.schemes import make_stepper
-    from stchaos.run.spectrum import resolve_target
+    from stchaos.models.targets import resolve_target
     from stchaos.run.regrid import remap_state
 
     target, base, scheme, dt, transient = SYSTEMS[name]
-    system, _, _ = resolve_target(target, {**base, "n": n})
+    system = resolve_target(target, {**base, "n": n}).system
     stepper = make_stepper(scheme, system.kernels, dt)
     y = system.initial_state(np.random.default_rng(0))
     if name == "kymchaos" and KYM_STATE.is_file():
@@ -226,12 +226,10 @@ def analyse(report, large_n, large_k):
 
 
 def plot(report, path):
+    from stchaos.plots.backend import pyplot
+
     clock = report["settings"]["clock"]
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     names = [s for s in ("ks", "kymchaos") if s in report["tangent"]]
     fig, axes = plt.subplots(1, len(names) + 1, figsize=(4.2 * (len(names) + 1), 3.8), squeeze=False)
     axes = axes[0]

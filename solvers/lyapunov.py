@@ -15,7 +15,8 @@ References
 .. [2] I. Shimada, T. Nagashima, "A numerical approach to ergodic problem of
    dissipative dynamical systems", Prog. Theor. Phys. 61, 1605 (1979).
 .. [3] H. Flyvbjerg, H. G. Petersen, "Error estimates on averages of
-   correlated data", J. Chem. Phys. 91, 461 (1989): batch means.
+   correlated data", J. Chem. Phys. 91, 461 (1989): batch means
+   (:func:`analysis.correlated.batch_means`, re-exported here).
 """
 
 from __future__ import annotations
@@ -26,8 +27,11 @@ from typing import Callable
 
 import numpy as np
 
+from analysis.correlated import batch_means  # the one leaf solvers may import (see solvers/__init__)
 from solvers.errors import IntegrationError
 from solvers.schemes.base import Stepper
+
+__all__ = ["EngineState", "LyapunovResult", "N_BATCHES", "batch_means", "lyapunov_spectrum", "random_orthonormal"]
 
 #: Default number of batches for the batch-means error bars.
 N_BATCHES = 20
@@ -75,31 +79,6 @@ class LyapunovResult:
     @property
     def n_intervals(self) -> int:
         return self.local_exponents.shape[0]
-
-
-def batch_means(local: np.ndarray, n_batches: int = N_BATCHES):
-    """Means and standard errors of correlated samples by non-overlapping batches.
-
-    Parameters
-    ----------
-    local : ndarray, shape (n, k)
-        Samples in time order.
-    n_batches : int
-        Number of batches; the tail that does not fill a batch is left out
-        of the error estimate only.
-
-    Returns
-    -------
-    stderr : ndarray, shape (k,)
-    method : str
-    """
-    n = local.shape[0]
-    b = min(n_batches, n)
-    if b < 2:
-        raise ValueError("need at least 2 intervals for an error bar")
-    size = n // b
-    means = local[: b * size].reshape(b, size, -1).mean(axis=1)
-    return means.std(axis=0, ddof=1) / math.sqrt(b), f"batch means ({b} batches of {size} intervals)"
 
 
 def random_orthonormal(dim: int, k: int, rng: np.random.Generator, project=None) -> np.ndarray:
@@ -327,6 +306,4 @@ def _result(log_r, div, tau, n_batches, stop_reason, y, V) -> LyapunovResult:
 
 
 def _failure(message, time, partial) -> IntegrationError:
-    err = IntegrationError(message, time, 0 if partial is None else partial.n_intervals)
-    err.partial = partial
-    return err
+    return IntegrationError(message, time, 0 if partial is None else partial.n_intervals, partial=partial)

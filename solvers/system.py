@@ -58,8 +58,8 @@ class Kernels:
         The semilinear split, for exponential integrators.
     linear_symbol : ndarray, optional
         Shape ``(n_fields, n // 2 + 1)``: eigenvalues of ``L`` for the real
-        Fourier modes of each field (``numpy.fft.rfftfreq`` order). The state
-        is the fields one after another, each on ``n`` periodic points.
+        Fourier modes of each field (``numpy.fft.rfftfreq`` order), with
+        ``n = dim // n_fields`` periodic points per field.
     mean_free_fields : tuple of int
         Fields whose spatial mean is conserved by the tangent dynamics and is
         projected out of the tangent vectors (so that the conserved mean does
@@ -67,6 +67,17 @@ class Kernels:
         ``dim - len(mean_free_fields)`` dimensions.
     fused_explicit, fused_stage_solve : callable, optional
         Faster equivalents of the IMEX kernels' combinations (see :mod:`solvers.schemes.imex`).
+    n_fields : int
+        Number of fields: the state is the fields one after another, each on
+        ``dim // n_fields`` points (``dim`` must be a multiple). Fixes where
+        the ``mean_free_fields`` lie and the layout of ``linear_symbol``.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is unknown, ``n_fields`` does not divide ``dim``, a mean-free
+        field does not exist, or ``linear_symbol`` does not have one row of
+        ``dim // n_fields // 2 + 1`` modes per field.
     """
 
     kind: str
@@ -87,18 +98,26 @@ class Kernels:
     implicit_solve_tangent: Callable | None = None
     fused_explicit: Callable | None = None
     fused_stage_solve: Callable | None = None
-    n_fields_override: int | None = None
+    n_fields: int = 1
 
     def __post_init__(self):
         if self.kind not in ("flow", "map"):
             raise ValueError(f"kind must be 'flow' or 'map', not {self.kind!r}")
         object.__setattr__(self, "params", np.ascontiguousarray(self.params, dtype=np.float64))
-
-    @property
-    def n_fields(self) -> int:
-        if self.n_fields_override is not None:
-            return self.n_fields_override
-        return 1 if self.linear_symbol is None else self.linear_symbol.shape[0]
+        nf = self.n_fields
+        if isinstance(nf, bool) or int(nf) != nf or nf < 1 or self.dim % nf:
+            raise ValueError(f"n_fields must be a positive integer dividing dim={self.dim}, got {nf!r}")
+        object.__setattr__(self, "n_fields", int(nf))
+        bad = [f for f in self.mean_free_fields if not 0 <= f < nf]
+        if bad:
+            raise ValueError(f"mean_free_fields {bad} do not exist among the {nf} field(s)")
+        if self.linear_symbol is not None:
+            modes = self.dim // nf // 2 + 1
+            if np.ndim(self.linear_symbol) != 2 or np.shape(self.linear_symbol) != (nf, modes):
+                raise ValueError(
+                    f"linear_symbol must have shape (n_fields, n // 2 + 1) = ({nf}, {modes}), "
+                    f"got {np.shape(self.linear_symbol)}"
+                )
 
     @property
     def is_split(self) -> bool:

@@ -14,7 +14,7 @@ _EXPORTS = {
     "SpectrumResult": ("stchaos.run.spectrum", "SpectrumResult"),
     "get_system": ("stchaos.models.systems", "get_system"),
     "SYSTEMS": ("stchaos.models.systems", "SYSTEMS"),
-    "write_spectrum": ("stchaos.storage.files", "write_spectrum"),
+    "write_spectrum": ("stchaos.storage", "write_spectrum"),
     "read_series": ("stchaos.storage.series", "read_series"),
     "read_field": ("stchaos.storage.series", "read_field"),
     "rosenstein": ("analysis.rosenstein", "rosenstein"),

@@ -1,15 +1,64 @@
-"""Time steppers that advance a state together with its exact tangent.
+"""The stepper base: what a time-stepping scheme supplies and what the base owns.
 
-Every scheme implements one operation, :meth:`Stepper.run`: advance the
-state ``y`` and a block of tangent vectors ``V`` through ``n_intervals``
-intervals of ``m`` steps, optionally re-orthonormalising ``V`` by QR after
-each interval and recording ``log|R_ii|``. The tangent step is the
-derivative of the state step itself (discretise, then linearise), evaluated
-on the same stages, so the exponents are those of the map actually iterated.
-With zero tangent vectors the same call advances the state alone.
+Every scheme advances a state ``y`` together with a block ``V`` of tangent
+vectors through ``n_intervals`` intervals of ``m`` steps
+(:meth:`Stepper.run`), optionally re-orthonormalising ``V`` by QR after each
+interval and recording ``log|R_ii|`` (Benettin et al. [1]_). The tangent
+step is the derivative of the state step itself (discretise, then
+linearise), evaluated on the same stages, so the exponents are those of the
+map actually iterated. With zero tangent vectors the same call advances the
+state alone.
 
-The schemes are listed in the explicit registry :data:`solvers.schemes.SCHEMES`;
-the generic tests run over all of them.
+The scheme contract
+-------------------
+
+In the manner of :class:`scipy.integrate.OdeSolver`: a scheme is a
+:class:`Stepper` subclass that supplies only what is particular to it, and
+the base does everything else.
+
+A scheme supplies
+
+``name``
+    Its key in the registry :data:`solvers.schemes.SCHEMES`.
+``kinds``
+    The kinds of system it integrates, ``("flow",)`` or ``("map",)``.
+``needs``, ``requirement``
+    The optional :class:`~solvers.system.Kernels` fields it calls (any
+    scheme may call ``rhs``, ``tangent`` and ``divergence``), and what they
+    amount to in words, for the error message. :meth:`Stepper.supports`
+    reads them, and :func:`solvers.schemes.available_schemes` is built on it.
+``mask_unsupported``
+    None, or why the scheme cannot compute subsystem spectra (a ``mask``).
+its step, in one of two forms
+    *Python* (:class:`PythonStepper`), for a step made of array-library
+    calls (FFTs): ``_start(y, V) -> carry``, ``_step(carry) -> float`` (one
+    step, returning its divergence integral), ``_store(carry, y, V)`` and
+    ``_load(carry, y, V)``. The base runs the interval loop.
+
+    *Compiled* (:class:`CompiledStepper`): ``_build(kernels, fingerprint)``,
+    a builder of the jitted interval loop: the loop of :class:`CompiledStepper`
+    with the scheme's step written in where the template says (advance ``y`` and
+    ``V`` in place, truncate every tangent stage with :func:`apply_mask`,
+    add the step's divergence integral, for maps ``log|det J|``). Where the
+    coefficients are data, the builder takes them as data
+    (:mod:`solvers.schemes.tableaux`). The step is written into the loop,
+    not called from one loop compiled by the base, because numba does not
+    inline a kernel that itself calls kernels: such a call, with the
+    reference counting of its array arguments, costs about 0.1 µs a step,
+    more than a whole RK4 step of Lorenz-63 (measured with numba 0.68).
+
+The base owns
+
+* the argument checks of :meth:`Stepper.run` (shapes, dtypes, counts, the
+  mask) and of the construction (kind, ``dt``, the ``needs``);
+* the interval loop and its bookkeeping: the divergence integral of each
+  interval, the count of completed intervals, the return values (for
+  compiled steps, the template of :class:`CompiledStepper`);
+* the end of every interval, :func:`finish_interval`, the one QR path of
+  every scheme, compiled or Python: finiteness of the state (and of the
+  tangent vectors before a QR), the projection of the tangent vectors onto
+  the mean-free subspace of ``Kernels.mean_free_fields``, the QR with
+  ``log|R_ii|``, and the truncation of ``Q`` to the subsystem of a mask.
 
 References
 ----------
@@ -20,19 +69,18 @@ References
 
 from __future__ import annotations
 
-import functools
+import dataclasses
 import math
 
 import numpy as np
 
-from solvers.jit import compile_closure, kernel, source_fingerprint
+from solvers.jit import jit, kernel, source_fingerprint
 from solvers.system import Kernels
 
 _NONE = np.zeros(0, dtype=np.int64)  # no mean-free fields (a subsystem mask replaces that projection)
 
-
 class Stepper:
-    """Base class: owns argument checks and the result status; a scheme supplies ``_run``.
+    """Base class: owns the checks, the interval loop's bookkeeping and the QR (module docstring).
 
     Parameters
     ----------
@@ -40,10 +88,24 @@ class Stepper:
         The model.
     dt : float
         Step size (ignored for maps, whose step is one iteration).
+
+    Raises
+    ------
+    ValueError
+        If the scheme does not integrate this kind of system, lacks kernels
+        it needs, or ``dt`` is not a positive finite number.
     """
 
     name = ""
     kinds: tuple = ("flow",)
+    needs: tuple = ()
+    requirement = ""
+    mask_unsupported: str | None = None
+
+    @classmethod
+    def supports(cls, kernels: Kernels) -> bool:
+        """Whether this scheme can integrate ``kernels`` (its kind and the fields it needs)."""
+        return kernels.kind in cls.kinds and all(getattr(kernels, f) is not None for f in cls.needs)
 
     def __init__(self, kernels: Kernels, dt: float = 1.0):
         if kernels.kind not in self.kinds:
@@ -54,6 +116,12 @@ class Stepper:
         dt = 1.0 if kernels.kind == "map" else float(dt)
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive finite number, got {dt}")
+        missing = [f for f in self.needs if getattr(kernels, f) is None]
+        if missing:
+            raise ValueError(
+                f"scheme '{self.name}' needs {self.requirement} (Kernels without {', '.join(missing)}); "
+                "use scheme 'rk4' for this system"
+            )
         self.kernels = kernels
         self.dt = dt
         self._mean_free = np.asarray(kernels.mean_free_fields, dtype=np.int64)
@@ -101,7 +169,12 @@ class Stepper:
         mask = np.zeros(0) if mask is None else np.ascontiguousarray(mask, dtype=np.float64)
         if mask.size not in (0, y.size):
             raise ValueError(f"mask must have {y.size} entries")
-        completed = self._run(y, V, n_intervals, m, bool(qr and V.shape[1] > 0), mask, log_r, div)
+        if mask.size and self.mask_unsupported is not None:
+            raise ValueError(
+                f"subsystem spectra are not available with {self.name} ({self.mask_unsupported}); use scheme rk4"
+            )
+        mean_free = self._mean_free if mask.size == 0 else _NONE
+        completed = self._run(y, V, n_intervals, m, bool(qr and V.shape[1] > 0), mean_free, mask, log_r, div)
         return int(completed), log_r, div
 
     def advance(self, y, n_steps: int) -> int:
@@ -109,7 +182,7 @@ class Stepper:
         completed, _, _ = self.run(y, np.zeros((y.size, 0)), n_steps, 1, qr=False)
         return completed
 
-    def _run(self, y, V, n_intervals, m, qr, mask, log_r, div):  # pragma: no cover - abstract
+    def _run(self, y, V, n_intervals, m, qr, mean_free, mask, log_r, div):  # pragma: no cover - abstract
         raise NotImplementedError
 
 
@@ -126,7 +199,14 @@ def apply_mask(V, mask):
 
 @kernel
 def finish_interval(y, V, qr, n_fields, mean_free, mask, log_r, it):
-    """End of an interval: finiteness check, mean projection, QR. False on failure."""
+    """End of interval ``it``: finiteness, mean-free projection, QR with ``log|R_ii|``. False on failure.
+
+    The state must be finite; with tangent vectors, the fields listed in
+    ``mean_free`` (of ``n_fields`` equal blocks of ``y``) lose their spatial
+    mean; with ``qr``, ``V`` must be finite and is replaced by ``Q`` of its
+    QR factorisation, ``log|R_jj|`` goes to ``log_r[it, j]`` and ``Q`` is
+    truncated to the subsystem of a non-empty ``mask``.
+    """
     for i in range(y.size):
         if not math.isfinite(y[i]):
             return False
@@ -160,21 +240,86 @@ def finish_interval(y, V, qr, n_fields, mean_free, mask, log_r, it):
     return True
 
 
-class CompiledStepper(Stepper):
-    """A scheme whose whole loop is one jitted closure built by ``_factory``."""
+@jit
+def finish_interval_compiled(y, V, qr, n_fields, mean_free, mask, log_r, it):
+    """:func:`finish_interval`, compiled: callable from Python (the Python interval loop)."""
+    return finish_interval(y, V, qr, n_fields, mean_free, mask, log_r, it)
 
-    _factory = None
+
+class CompiledStepper(Stepper):
+    """A scheme whose interval loop is one jitted closure, built by the scheme from the base's template.
+
+    Subclasses implement ``_build(kernels, fingerprint) -> run``: a closure
+    compiled with :func:`solvers.jit.compile_closure` that is this loop
+    with the scheme's step written in::
+
+        def run(y, V, p, h, n_intervals, m, qr, n_fields, mean_free, mask, log_r, div_out):
+            key = fingerprint              # keys the disk cache on the kernel sources
+            ...                            # scratch arrays, allocated once
+            for it in range(n_intervals):
+                acc = 0.0
+                for _ in range(m):
+                    ...                    # one step of y and V in place, every tangent stage
+                                           # truncated by apply_mask(., mask); acc += its divergence
+                div_out[it] = acc
+                if not finish_interval(y, V, qr, n_fields, mean_free, mask, log_r, it):
+                    return it
+            return n_intervals
+
+    ``fingerprint`` covers the sources of every kernel the model sets and of
+    :func:`finish_interval`. The compiled loop is ``self._kernel``; its
+    ``py_func`` runs the same loop as plain Python.
+    """
 
     def __init__(self, kernels: Kernels, dt: float = 1.0):
         super().__init__(kernels, dt)
-        self._kernel = self._build(kernels)
+        used = (getattr(kernels, f.name) for f in dataclasses.fields(kernels))
+        fp = source_fingerprint(*(f for f in used if callable(f)), finish_interval, apply_mask)
+        self._kernel = self._build(kernels, fp)
 
-    def _build(self, k: Kernels):
-        fp = source_fingerprint(k.rhs, k.tangent, k.divergence, finish_interval, apply_mask)
-        return type(self)._factory(k.rhs, k.tangent, k.divergence, fp)
+    def _build(self, kernels: Kernels, fingerprint: str):  # pragma: no cover - abstract
+        raise NotImplementedError
 
-    def _run(self, y, V, n_intervals, m, qr, mask, log_r, div):
+    def _run(self, y, V, n_intervals, m, qr, mean_free, mask, log_r, div):
         return self._kernel(
             y, V, self.kernels.params, self.dt, n_intervals, m, qr,
-            self.kernels.n_fields, self._mean_free if mask.size == 0 else _NONE, mask, log_r, div,
+            self.kernels.n_fields, mean_free, mask, log_r, div,
         )
+
+
+class PythonStepper(Stepper):
+    """A scheme whose step is Python (array-library calls); the base runs the interval loop in Python.
+
+    Subclasses implement ``_start(y, V) -> carry`` (the scheme's working
+    representation of ``y`` and ``V``), ``_step(carry) -> float`` (one step,
+    returning its divergence integral), ``_store(carry, y, V)`` (write the
+    representation back into ``y`` and ``V``) and ``_load(carry, y, V)``
+    (read it again after the end of an interval changed ``V``).
+    """
+
+    def _run(self, y, V, n_intervals, m, qr, mean_free, mask, log_r, div):
+        carry = self._start(y, V)
+        n_fields = self.kernels.n_fields
+        for it in range(n_intervals):
+            acc = 0.0
+            for _ in range(m):
+                acc += self._step(carry)
+            div[it] = acc
+            self._store(carry, y, V)
+            if not finish_interval_compiled(y, V, qr, n_fields, mean_free, mask, log_r, it):
+                return it
+            if V.shape[1] > 0:
+                self._load(carry, y, V)
+        return n_intervals
+
+    def _start(self, y, V):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _step(self, carry) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _store(self, carry, y, V):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _load(self, carry, y, V):  # pragma: no cover - abstract
+        raise NotImplementedError

@@ -10,7 +10,8 @@ The tangent step is the derivative of the ETDRK4 map: every stage is linear
 in the previous stages except through ``N``, so the tangent block follows the
 same stage formulas with ``N(u_s)`` replaced by ``dN(u_s) U_s``, evaluated at
 the same stage states ``u_s``. State and tangent vectors travel together as
-the columns of one block, so each stage costs one FFT call.
+the columns of one block, so each stage costs one FFT call. The end of each
+interval (finiteness, mean projection, QR) is the base's, as for every scheme.
 
 References
 ----------
@@ -29,7 +30,7 @@ import numpy as np
 import scipy.fft
 
 from solvers.jit import compile_closure, source_fingerprint
-from solvers.schemes.base import Stepper
+from solvers.schemes.base import PythonStepper
 from solvers.system import Kernels
 
 
@@ -69,24 +70,33 @@ def _make_block(nonlinear, nonlinear_tangent, fingerprint):
     return compile_closure(block)
 
 
-class ETDRK4(Stepper):
+class _Block:
+    """ETDRK4's working representation: the real block ``[y | V]`` and its transform."""
+
+    def __init__(self, Y, vhat):
+        self.Y = Y
+        self.work = np.empty_like(Y)
+        self.vhat = vhat
+
+
+class ETDRK4(PythonStepper):
     """Fourth-order exponential time differencing (Cox–Matthews) with its exact tangent.
 
     Needs a semilinear model (``Kernels.nonlinear``, ``nonlinear_tangent`` and
-    ``linear_symbol``) on a periodic grid.
+    ``linear_symbol``) on a periodic grid. The step is Python around FFT
+    calls; the interval loop, the finiteness check and the QR are the base's
+    (:class:`~solvers.schemes.base.PythonStepper`).
     """
 
     name = "etdrk4"
     kinds = ("flow",)
+    needs = ("nonlinear", "nonlinear_tangent", "linear_symbol")
+    requirement = "a semilinear system (a linear Fourier symbol and a nonlinear term)"
+    mask_unsupported = "its stages are not local"
 
     def __init__(self, kernels: Kernels, dt: float = 1.0):
         super().__init__(kernels, dt)
-        if not kernels.is_semilinear:
-            raise ValueError(
-                "scheme 'etdrk4' needs a semilinear system (a linear Fourier symbol and "
-                "a nonlinear term); use scheme 'rk4' for this system"
-            )
-        fp = source_fingerprint(kernels.nonlinear, kernels.nonlinear_tangent)
+        fp = source_fingerprint(kernels.nonlinear, kernels.nonlinear_tangent, kernels.divergence)
         self._block = _make_block(kernels.nonlinear, kernels.nonlinear_tangent, fp)
         self._divergence = _make_divergence(kernels.divergence, fp)
         coeffs = etdrk4_coefficients(kernels.linear_symbol, self.dt)
@@ -105,52 +115,40 @@ class ETDRK4(Stepper):
             scipy.fft.irfft(Yhat, n=self._n, axis=1).reshape(self.kernels.dim, cols)
         )
 
-    def _run(self, y, V, n_intervals, m, qr, mask, log_r, div):
-        if mask.size:
-            raise ValueError("subsystem spectra are not available with etdrk4 (its stages are not local); "
-                             "use scheme rk4")
-        kern = self.kernels
-        k = V.shape[1]
-        Y = np.empty((kern.dim, 1 + k))
+    def _transform(self, Y):
+        return scipy.fft.rfft(Y.reshape(self.kernels.n_fields, self._n, Y.shape[1]), axis=1)
+
+    def _start(self, y, V):
+        Y = np.empty((self.kernels.dim, 1 + V.shape[1]))
         Y[:, 0] = y
         Y[:, 1:] = V
-        work = np.empty_like(Y)
+        return _Block(Y, self._transform(Y))
+
+    def _step(self, b: _Block) -> float:
+        kern = self.kernels
         E, E2, Q, f1, f2, f3 = self._E, self._E2, self._Q, self._f1, self._f2, self._f3
-        vhat = scipy.fft.rfft(Y.reshape(kern.n_fields, self._n, 1 + k), axis=1)
-        completed = n_intervals
-        for it in range(n_intervals):
-            acc = 0.0
-            for _ in range(m):
-                for f in kern.mean_free_fields:
-                    vhat[f, 0, 1:] = 0.0
-                acc += self.dt * self._divergence(Y[:, 0].copy(), kern.params)
-                Nv = self._nonlinear_hat(Y, work)
-                ahat = E2 * vhat + Q * Nv
-                Na = self._nonlinear_hat(self._to_real(ahat), work)
-                bhat = E2 * vhat + Q * Na
-                Nb = self._nonlinear_hat(self._to_real(bhat), work)
-                chat = E2 * ahat + Q * (2.0 * Nb - Nv)
-                Nc = self._nonlinear_hat(self._to_real(chat), work)
-                vhat = E * vhat + f1 * Nv + 2.0 * f2 * (Na + Nb) + f3 * Nc
-                Y = self._to_real(vhat)
-            div[it] = acc
-            if not np.all(np.isfinite(Y)):
-                completed = it
-                break
-            if qr:
-                Vblock = np.ascontiguousarray(Y[:, 1:])
-                kern.project_tangent(Vblock)
-                Qm, R = np.linalg.qr(Vblock)
-                r = np.abs(np.diag(R))
-                if not np.all((r > 0) & np.isfinite(r)):
-                    completed = it
-                    break
-                log_r[it] = np.log(r)
-                Y[:, 1:] = Qm
-                vhat = scipy.fft.rfft(Y.reshape(kern.n_fields, self._n, 1 + k), axis=1)
-        y[:] = Y[:, 0]
-        V[:, :] = Y[:, 1:]
-        return completed
+        vhat, work = b.vhat, b.work
+        for f in kern.mean_free_fields:
+            vhat[f, 0, 1:] = 0.0
+        div = self.dt * self._divergence(b.Y[:, 0].copy(), kern.params)
+        Nv = self._nonlinear_hat(b.Y, work)
+        ahat = E2 * vhat + Q * Nv
+        Na = self._nonlinear_hat(self._to_real(ahat), work)
+        bhat = E2 * vhat + Q * Na
+        Nb = self._nonlinear_hat(self._to_real(bhat), work)
+        chat = E2 * ahat + Q * (2.0 * Nb - Nv)
+        Nc = self._nonlinear_hat(self._to_real(chat), work)
+        b.vhat = E * vhat + f1 * Nv + 2.0 * f2 * (Na + Nb) + f3 * Nc
+        b.Y = self._to_real(b.vhat)
+        return div
+
+    def _store(self, b: _Block, y, V):
+        y[:] = b.Y[:, 0]
+        V[:, :] = b.Y[:, 1:]
+
+    def _load(self, b: _Block, y, V):
+        b.Y[:, 1:] = V
+        b.vhat = self._transform(b.Y)
 
 
 @functools.lru_cache(maxsize=None)

@@ -26,11 +26,20 @@ A model may supply fused kernels (optional fields of
   ``with_divergence`` (else 0.0), computing what the three share once (for
   the elastomer its stress and Helmholtz solve).
 
+The coefficients come from the tableau pair :data:`~solvers.schemes.tableaux.ARS222`
+(explicit ``a``, implicit ``a~``); the stage code is written for its
+structure, checked when the step is built (:func:`_ars_coefficients`): three
+stages, the first explicit (``a~_i1 = 0``), one diagonal ``g = a~_22 = a~_33``
+and both tableaux stiffly accurate, so the new state is the last stage:
+
+    Y2 = (I - h g F_I)^{-1} (y + h a_21 F_E(y))
+    Y3 = (I - h g F_I)^{-1} (y + h (a_31 F_E(y) + a_32 F_E(Y2) + a~_32 F_I(Y2)))
+
 The tangent step is the derivative of this map: the same stages with
 ``F_E``, ``F_I`` and the stage solves linearised at the same stage states,
 
-    dY2 = (I - h g J_I(Y2))^{-1} (V + h g J_E(y) V)
-    dY3 = (I - h g J_I(Y3))^{-1} (V + h (d J_E(y) V + (1 - d) J_E(Y2) dY2) + h (1 - g) J_I(Y2) dY2)
+    dY2 = (I - h g J_I(Y2))^{-1} (V + h a_21 J_E(y) V)
+    dY3 = (I - h g J_I(Y3))^{-1} (V + h (a_31 J_E(y) V + a_32 J_E(Y2) dY2 + a~_32 J_I(Y2) dY2))
 
 References
 ----------
@@ -42,21 +51,42 @@ References
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
 
-from solvers.jit import compile_closure, kernel, source_fingerprint
+from solvers.jit import compile_closure, kernel
 from solvers.schemes.base import CompiledStepper, apply_mask, finish_interval
+from solvers.schemes.tableaux import ARS222, DELTA, GAMMA, ImexTableau
 from solvers.system import Kernels
 
-GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
-DELTA = 1.0 - 1.0 / (2.0 * GAMMA)
+__all__ = ["ARS222", "DELTA", "GAMMA", "IMEX", "imex_loop"]
+
+
+def _ars_coefficients(pair: ImexTableau):
+    """The coefficients the stage code uses, after checking that ``pair`` has the structure it is written for.
+
+    Returns ``(a21, a31, a32, ai32, g)``: explicit ``a_21, a_31, a_32``, implicit ``a~_32`` and the diagonal.
+    """
+    E, I = pair.explicit.A, pair.implicit.A
+    ok = (
+        pair.explicit.stages == 3
+        and all(I[i][0] == 0.0 for i in range(3))  # explicit first stage: F_I(y) never needed
+        and I[1][1] == I[2][2] > 0.0  # one stage matrix (I - h g J_I)
+        and pair.explicit.is_stiffly_accurate and pair.implicit.is_stiffly_accurate  # new state = last stage
+    )
+    if not ok:
+        raise ValueError(f"IMEX pair {pair.name} does not have the structure of ARS(2,2,2) that the stages assume")
+    return E[1][0], E[2][0], E[2][1], I[2][1], I[1][1]
+
 
 @functools.lru_cache(maxsize=None)
-def _make_imex(explicit, explicit_tangent, implicit, implicit_tangent, solve, solve_tangent, fused, divergence,
-               fused_explicit, fingerprint):
-    g, d = GAMMA, DELTA
+def imex_loop(pair, explicit, explicit_tangent, implicit, implicit_tangent, solve, solve_tangent, fused,
+              divergence, fused_explicit, fingerprint):
+    """The jitted interval loop of the IMEX pair ``pair`` for a split model (template: :mod:`.base`).
+
+    ``fused`` and ``fused_explicit`` are the optional fused kernels (None: the plain ones are used).
+    """
+    a21, a31, a32, ai32, g = _ars_coefficients(pair)
 
     if fused_explicit is None:
         @kernel
@@ -103,6 +133,7 @@ def _make_imex(explicit, explicit_tangent, implicit, implicit_tangent, solve, so
         nk = n * k
         Vf, E1f, E2f, I2f, Rf = V.reshape(nk), E1.reshape(nk), E2.reshape(nk), I2.reshape(nk), R.reshape(nk)
         hg = h * g
+        h21 = h * a21
         for it in range(n_intervals):
             acc = 0.0
             for _ in range(m):
@@ -110,9 +141,9 @@ def _make_imex(explicit, explicit_tangent, implicit, implicit_tangent, solve, so
                 apply_mask(E1, mask)
                 # stage 2
                 for i in range(n):
-                    r[i] = y[i] + hg * e1[i]
+                    r[i] = y[i] + h21 * e1[i]
                 for q in range(nk):
-                    Rf[q] = Vf[q] + hg * E1f[q]
+                    Rf[q] = Vf[q] + h21 * E1f[q]
                 stage_solve(r, p, hg, y2, R, V2, mask)
                 evaluate(y2, p, e2, V2, E2, False)
                 implicit(y2, p, i2)
@@ -120,11 +151,11 @@ def _make_imex(explicit, explicit_tangent, implicit, implicit_tangent, solve, so
                     implicit_tangent(y2, p, V2, I2)
                     apply_mask(E2, mask)
                     apply_mask(I2, mask)
-                # stage 3 = the new state
+                # stage 3 = the new state (both tableaux stiffly accurate)
                 for i in range(n):
-                    r[i] = y[i] + h * (d * e1[i] + (1.0 - d) * e2[i] + (1.0 - g) * i2[i])
+                    r[i] = y[i] + h * (a31 * e1[i] + a32 * e2[i] + ai32 * i2[i])
                 for q in range(nk):
-                    Rf[q] = Vf[q] + h * (d * E1f[q] + (1.0 - d) * E2f[q] + (1.0 - g) * I2f[q])
+                    Rf[q] = Vf[q] + h * (a31 * E1f[q] + a32 * E2f[q] + ai32 * I2f[q])
                 stage_solve(r, p, hg, y, R, V, mask)
             div_out[it] = acc
             if not finish_interval(y, V, qr, n_fields, mean_free, mask, log_r, it):
@@ -139,14 +170,12 @@ class IMEX(CompiledStepper):
 
     name = "imex"
     kinds = ("flow",)
+    needs = ("explicit", "explicit_tangent", "implicit", "implicit_tangent", "implicit_solve",
+             "implicit_solve_tangent")
+    requirement = "a system with an implicit-explicit split"
+    pair: ImexTableau = ARS222
 
-    def __init__(self, kernels: Kernels, dt: float = 1.0):
-        if not kernels.is_split:
-            raise ValueError("scheme 'imex' needs a system with an implicit-explicit split; use 'rk4'")
-        super().__init__(kernels, dt)
-
-    def _build(self, k: Kernels):
-        parts = (k.explicit, k.explicit_tangent, k.implicit, k.implicit_tangent,
-                 k.implicit_solve, k.implicit_solve_tangent, k.fused_stage_solve, k.divergence, k.fused_explicit)
-        fp = source_fingerprint(*(f for f in parts if f is not None), finish_interval, apply_mask)
-        return _make_imex(*parts, fp)
+    def _build(self, k: Kernels, fingerprint: str):
+        return imex_loop(self.pair, k.explicit, k.explicit_tangent, k.implicit, k.implicit_tangent,
+                         k.implicit_solve, k.implicit_solve_tangent, k.fused_stage_solve, k.divergence,
+                         k.fused_explicit, fingerprint)

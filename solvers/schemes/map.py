@@ -8,14 +8,18 @@ import numpy as np
 
 from solvers.jit import compile_closure
 from solvers.schemes.base import CompiledStepper, apply_mask, finish_interval
+from solvers.system import Kernels
 
 
 @functools.lru_cache(maxsize=None)
-def _make_map(step, tangent, log_det, fingerprint):
-    """Jitted iteration of a map with its tangent map, QR every ``m`` iterations."""
+def map_loop(step, tangent, log_det, fingerprint):
+    """Jitted iteration of a map with its tangent map, QR every ``m`` iterations (template: :mod:`.base`).
+
+    The divergence of an iteration is ``log|det DF(y)|``.
+    """
 
     def run(y, V, p, h, n_intervals, m, qr, n_fields, mean_free, mask, log_r, div_out):
-        key = fingerprint  # noqa: F841
+        key = fingerprint  # noqa: F841  (keys the disk cache on the kernel sources)
         n, k = V.shape
         y_next = np.empty(n)
         V_next = np.empty((n, k))
@@ -36,10 +40,11 @@ def _make_map(step, tangent, log_det, fingerprint):
     return compile_closure(run)
 
 
-
 class MapIteration(CompiledStepper):
     """Iteration of a map ``y -> F(y)`` with its tangent map ``V -> DF(y) V``."""
 
     name = "map"
     kinds = ("map",)
-    _factory = staticmethod(_make_map)
+
+    def _build(self, k: Kernels, fingerprint: str):
+        return map_loop(k.rhs, k.tangent, k.divergence, fingerprint)

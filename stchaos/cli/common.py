@@ -1,10 +1,12 @@
-"""Helpers shared by the subcommands: argument types, --set parsing, progress bars."""
+"""Helpers shared by the subcommands: argument types, --set parsing, JSON output, progress bars."""
 
 from __future__ import annotations
 
 import argparse
 import math
 import sys
+
+import numpy as np
 
 from stchaos.errors import InputError
 
@@ -18,6 +20,17 @@ def finite_float(text):
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
     return value
+
+
+def subsystem_sizes(text):
+    """argparse type of ``--sizes``: comma-separated positive integers, e.g. ``"1,2,4"`` -> ``[1, 2, 4]``."""
+    try:
+        sizes = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"takes comma-separated integers, got {text!r}") from None
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError(f"sizes must be positive integers, got {text!r}")
+    return sizes
 
 
 def add_grid_arguments(p, vary_help: str) -> None:
@@ -43,6 +56,24 @@ def parse_set(items) -> dict:
             raise InputError(f"--set takes NAME=VALUE, got {item!r}")
         out[name.strip()] = value.strip()
     return out
+
+
+def json_safe(value):
+    """``value`` made JSON-safe: numpy scalars and arrays to Python, NaN and inf to None (``null``).
+
+    Dicts (keys become strings), lists and tuples are converted recursively.
+    """
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def fmt(x) -> str:

@@ -513,7 +513,7 @@ def dispersion_report(values: dict, scene: str = "", q_max: float | None = None,
     """
     q_max = default_q_max(values) if q_max is None else float(q_max)
     if not (math.isfinite(q_max) and q_max > 0):
-        raise InputError(f"--q-max must be a positive number, got {q_max:g}")
+        raise InputError(f"q_max={q_max:g}: must be a positive number")
     if points < 3:
         raise InputError(f"the q grid needs at least 3 points, got {points}")
     q = np.linspace(0.0, q_max, int(points))
@@ -627,7 +627,7 @@ def stability_diagram(values: dict, x_name: str, x_values, y_name: str, y_values
 
     t0 = time.perf_counter()
     if not (math.isfinite(q) and q > 0):
-        raise InputError(f"--q must be a positive number, got {q:g}")
+        raise InputError(f"q={q:g}: must be a positive number")
     if x_name == y_name:
         raise InputError(f"vary two different parameters, got {x_name} twice")
     if not (math.isfinite(angle_threshold) and angle_threshold > 0):
@@ -647,6 +647,11 @@ def stability_diagram(values: dict, x_name: str, x_values, y_name: str, y_values
         y_values=y_values, phase_class=classify(A, lp, disc), eigenvector_angle=angle, discriminant=disc,
         growth_rate=lp.real, angle_threshold=float(angle_threshold), wall_s=time.perf_counter() - t0,
     )
+
+
+def is_elastomer(system) -> bool:
+    """The system this analysis is for (M(q) is the elastomer's linearisation)."""
+    return system.name == "elastomer"
 
 
 def scene_values(target: str, overrides: dict | None = None) -> tuple[str, dict]:

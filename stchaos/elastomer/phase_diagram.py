@@ -43,7 +43,18 @@ import numpy as np
 
 from analysis.pattern_class import THRESHOLDS, Thresholds, classify, needs_spectrum, pattern_features
 
+from solvers.schemes import IntegrationError
+
+from stchaos import storage
 from stchaos.errors import InputError
+from stchaos.models.numerics import whole_steps
+from stchaos.models.targets import Target, resolve_target
+from stchaos.results import Simulation
+from stchaos.run.measures import Measure
+from stchaos.run.settings import SpectrumSettings
+from stchaos.run.simulate import simulate
+from stchaos.run.spectrum import lyapunov_spectrum
+from stchaos.run.sweep import sweep
 
 #: numerics options of the phase measure (also what ``stchaos phase-diagram`` takes)
 PHASE_NUMERICS = ("t_total", "t_window", "save_every", "dt", "scheme", "seed", "exponents", "t_align", "t_spectrum")
@@ -73,8 +84,6 @@ def resolve_phase_numerics(system, scene_num: dict, numerics: dict) -> dict:
         or shorter than 3 frames, a negative number of exponents or more than
         the tangent dimension, a spectrum shorter than 4 QR intervals.
     """
-    from stchaos.run.spectrum import resolve_numerics
-
     for key in numerics:
         if key not in PHASE_NUMERICS:
             raise InputError(f"{key.replace('_', '-')} is not an option of the phase measure "
@@ -101,10 +110,10 @@ def resolve_phase_numerics(system, scene_num: dict, numerics: dict) -> dict:
     if isinstance(exponents, bool) or float(exponents) != int(float(exponents)) or int(float(exponents)) < 0:
         raise InputError(f"exponents must be a non-negative integer (0: no spectrum), got {exponents!r}")
     exponents = int(float(exponents))
-    base = resolve_numerics(system, scheme=num.get("scheme"), dt=num.get("dt"), exponents=max(1, exponents),
-                            t_transient=0.0, t_align=t_align, t_total=t_spectrum, scene=scene_num)
-    dt = base["dt"]
-    save_every = max(1, int(round(save_every / dt))) * dt
+    base = SpectrumSettings.resolve(system, scene_num, scheme=num.get("scheme"), dt=num.get("dt"),
+                                    exponents=max(1, exponents), t_transient=0.0, t_align=t_align, t_total=t_spectrum)
+    dt = base.dt
+    save_every = whole_steps(save_every, dt)[1]
     if t_window > t_total:
         raise InputError(f"t-window {t_window:g} is longer than the run t-total {t_total:g}")
     if int(t_window / save_every + 1e-9) < 3:
@@ -114,16 +123,20 @@ def resolve_phase_numerics(system, scene_num: dict, numerics: dict) -> dict:
         seed = int(seed)
     except (TypeError, ValueError):
         raise InputError(f"seed must be an integer, got {seed!r}") from None
-    return {"t_total": t_total, "t_window": t_window, "save_every": save_every, "dt": dt, "scheme": base["scheme"],
+    return {"t_total": t_total, "t_window": t_window, "save_every": save_every, "dt": dt, "scheme": base.scheme,
             "seed": seed, "exponents": exponents, "t_align": t_align, "t_spectrum": t_spectrum,
-            "qr_every": base["qr_every"]}
+            "qr_every": base.qr_every}
 
 
-def check_phase_numerics(system, scene_num: dict, numerics: dict) -> None:
-    """Validate a point of the phase measure (the hook :func:`stchaos.run.sweep.check_point` calls)."""
-    if system.name != "elastomer":
+def _check_fields(system) -> None:
+    if not {"eps", "rho"} <= set(system.field_names):
         raise InputError(f"the phase measure classifies elastomer fields (eps, rho); {system.name} has none")
-    resolve_phase_numerics(system, scene_num, numerics)
+
+
+def check_phase_numerics(target: Target, numerics: dict) -> None:
+    """Validate a point of the phase measure (its :class:`~stchaos.run.measures.Measure` check)."""
+    _check_fields(target.system)
+    resolve_phase_numerics(target.system, target.numerics, numerics)
 
 
 @dataclass
@@ -178,9 +191,12 @@ def phase_attrs(result) -> dict:
     return {"phase": result.phase, "phase_json": json.dumps(result.to_dict())}
 
 
-def _window(sim, t_start: float):
-    from stchaos.run.simulate import Simulation
+def _stored_phase(result) -> tuple[dict, Simulation | None]:
+    """What a phase point's group keeps: the class as attributes, the window's frames in the simulation layout."""
+    return phase_attrs(result), getattr(result, "simulation", None)
 
+
+def _window(sim, t_start: float):
     keep = [i for i, t in enumerate(sim.times) if t >= t_start - 1e-9]
     return Simulation(system=sim.system, scene=sim.scene, parameters=sim.parameters, numerics=dict(sim.numerics),
                       x=sim.x, field_names=sim.field_names, times=[sim.times[i] for i in keep],
@@ -240,15 +256,10 @@ def measure_phase(target, params=None, *, t_total=None, t_window=None, save_ever
     InputError
         Bad scene, parameter or numerics; a target without ``eps`` and ``rho`` fields.
     """
-    from solvers.schemes import IntegrationError
-
-    from stchaos.run.spectrum import lyapunov_spectrum, resolve_target
-    from stchaos.run.simulate import simulate
-
     start = time.perf_counter()
-    system, scene_num, _ = resolve_target(target, params)
-    if system.name != "elastomer":
-        raise InputError(f"the phase measure classifies elastomer fields (eps, rho); {system.name} has none")
+    resolved = resolve_target(target, params)
+    system, scene_num = resolved.system, resolved.numerics
+    _check_fields(system)
     num = resolve_phase_numerics(system, scene_num, dict(t_total=t_total, t_window=t_window, save_every=save_every,
                                                          dt=dt, scheme=scheme, seed=seed, exponents=exponents,
                                                          t_align=t_align, t_spectrum=t_spectrum))
@@ -257,7 +268,7 @@ def measure_phase(target, params=None, *, t_total=None, t_window=None, save_ever
         sim = simulate(target, params, t_total=num["t_total"], save_every=num["save_every"], dt=num["dt"],
                        scheme=num["scheme"], seed=num["seed"], initial_state=initial_state, progress=progress)
     except IntegrationError as err:
-        sim = getattr(err, "simulation", None)
+        sim = getattr(err, "partial", None)
         failure = str(err)
         collapse = _collapse_info(sim, err, "simulation")
     if failure is not None:
@@ -290,6 +301,10 @@ def measure_phase(target, params=None, *, t_total=None, t_window=None, save_ever
     cls = classify(feats, lyapunov=lyap, thresholds=thresholds)
     return PhaseResult(cls.phase, cls.rule, cls.reason, cls.notes, feats.to_dict(), lyap, None, None, num,
                        dict(system.values), window, time.perf_counter() - start)
+
+
+#: the phase measure of a sweep point (:mod:`stchaos.run.measures`)
+PHASE_MEASURE = Measure("phase", PHASE_NUMERICS, measure_phase, check_phase_numerics, "simulate", stored=_stored_phase)
 
 
 # --- the diagram ---------------------------------------------------------------------------------------------
@@ -355,10 +370,8 @@ def read_phase_points(path) -> dict:
     """group -> point dict (see :class:`PhaseDiagram`) of every point in the phase-diagram file ``path``."""
     import h5py
 
-    from stchaos.storage.files import open_hdf5
-
     out = {}
-    with open_hdf5(path) as f:
+    with storage.open_hdf5(path) as f:
         for name, group in f.items():
             if not isinstance(group, h5py.Group) or "point_json" not in group.attrs:
                 continue
@@ -391,17 +404,10 @@ def reclassify_file(path, thresholds: Thresholds = THRESHOLDS) -> int:
     file atomically (copy, rewrite, rename). Returns the number of points
     whose class changed.
     """
-    import os
-    import shutil
-    from pathlib import Path
-
     import h5py
 
-    path = Path(path)
-    tmp = path.with_name(path.name + ".partial")
-    shutil.copyfile(path, tmp)
     changed = 0
-    try:
+    with storage.atomic_path(path, copy_existing=True) as tmp:
         with h5py.File(tmp, "a") as f:
             for group in f.values():
                 if not isinstance(group, h5py.Group) or "phase_json" not in group.attrs:
@@ -419,10 +425,6 @@ def reclassify_file(path, thresholds: Thresholds = THRESHOLDS) -> int:
                 info.update(cls.to_dict())
                 group.attrs["phase"] = cls.phase
                 group.attrs["phase_json"] = json.dumps(info)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    os.replace(tmp, path)
     return changed
 
 
@@ -436,7 +438,7 @@ def phase_diagram(target, vary: dict, params: dict | None = None, scheduler=None
     target : str
         Elastomer scene name or TOML path.
     vary : dict
-        name -> values (:func:`stchaos.run.sweep.parse_vary`); the grid is their
+        name -> values (the CLI's ``--vary``: :mod:`stchaos.cli.parsing`); the grid is their
         cartesian product, the first name slowest.
     params : dict, optional
         Fixed overrides (``--set``).
@@ -463,10 +465,8 @@ def phase_diagram(target, vary: dict, params: dict | None = None, scheduler=None
         What the sweep rejects before starting (bad grid, parameter,
         numerics, an ``out`` holding another sweep).
     """
-    from stchaos.run.sweep import sweep
-
     start = time.perf_counter()
-    res = sweep(target, vary, params, measure="phase", scheduler=scheduler, workers=workers, out=out,
+    res = sweep(target, vary, params, measure=PHASE_MEASURE, scheduler=scheduler, workers=workers, out=out,
                 progress=progress, on_plan=on_plan, retry_failed=retry_failed, **numerics)
     if reclassify:
         reclassify_file(out)

@@ -21,34 +21,66 @@ from stchaos.errors import InputError
 
 def reproduce(scene: str, out_dir, params=None, *, t_total: float = 600.0, t_skip: float = 200.0,
               sizes=(1, 2, 4, 8, 16), placements: int = 2, field: str = "rho", window_time: float = 100.0,
-              spectrum_exponents: int = 16, spectrum_time: float = 300.0, progress=None) -> dict:
+              spectrum_exponents: int = 16, spectrum_time: float = 300.0, progress=None,
+              figures: dict | None = None) -> dict:
     """Simulate ``scene`` and write the kymograph, both kinds of subsystem spectra and the spectrum.
 
-    Files in ``out_dir``: ``simulation.h5``, ``kymograph.png``, ``subsystems_data.png``,
-    ``subsystems_tangent.png``, ``subsystems_tangent_rescaled.png``, ``spectrum.h5``,
-    ``spectrum.png``, ``summary.json``. Returns the summary.
+    Files in ``out_dir``: ``simulation.h5``, ``spectrum.h5``, ``summary.json`` and, with
+    ``figures``, ``kymograph.png``, ``subsystems_data.png``, ``subsystems_tangent.png``,
+    ``subsystems_tangent_rescaled.png``, ``spectrum.png``. Returns the summary.
+
+    Parameters
+    ----------
+    scene : str
+        Scene name or .toml path.
+    out_dir : path
+        Created if missing.
+    params : dict, optional
+        Parameter and numerics overrides.
+    t_total, t_skip : float
+        Simulated time and the transient left out of every spectrum.
+    sizes, placements :
+        Subsystem windows (sites) and windows per size.
+    field : str
+        Field of the data-based subsystem spectra.
+    window_time : float
+        Averaging time of each tangent subsystem.
+    spectrum_exponents, spectrum_time :
+        Exponents and averaging time of the whole system's spectrum.
+    progress : callable, optional
+        ``progress(phase, done, total)``.
+    figures : dict, optional
+        The functions that draw the pictures, by name: ``"kymograph"``
+        (``f(data, path, title=...)``, the simulation's fields),
+        ``"subsystems"`` (``f(d, path)``, a subsystem dict), ``"rescaled"``
+        (``f(d, path)``, the tangent one) and ``"spectrum"`` (``f(spec, path)``),
+        as :mod:`stchaos.plots` has them; the command line passes those (this
+        module sits below the pictures and imports none). Without them no
+        picture is drawn.
     """
     from analysis.subsystems import subsystem_spectra
     from analysis.validation import DataError
 
-    import stchaos.storage.files as io
-    import stchaos.plots.fields as plots
+    from stchaos import storage
     from stchaos.run.spectrum import lyapunov_spectrum
-    from stchaos.cli.commands.subsystems import plot as plot_subsystems
     from stchaos.run.simulate import simulate
-    from stchaos.run.subsystems_tangent import plot_rescaled, tangent_subsystems
+    from stchaos.run.subsystems_tangent import tangent_subsystems
 
     start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    io.check_writable(out / "summary.json")
+    storage.check_writable(out / "summary.json")
     if not 0 <= t_skip < t_total:
         raise InputError(f"the transient t_skip={t_skip:g} must be shorter than t_total={t_total:g}")
     say = progress or (lambda phase, done, total: None)
 
+    def draw(name, *args, **kwargs):
+        if figures is not None:
+            figures[name](*args, **kwargs)
+
     sim = simulate(scene, params, t_total=t_total, out=out / "simulation.h5", progress=progress)
-    data = io.read_simulation(out / "simulation.h5")
-    plots.kymograph(data, out / "kymograph.png", title=f"{scene}")
+    data = storage.read_simulation(out / "simulation.h5")
+    draw("kymograph", data, out / "kymograph.png", title=f"{scene}")
     times = np.asarray(sim.times)
     first = int(np.searchsorted(times, t_skip - 1e-9))
     if field not in data:
@@ -72,19 +104,19 @@ def reproduce(scene: str, out_dir, params=None, *, t_total: float = 600.0, t_ski
         "fits": {"n_positive": fit(ds.fit_n_positive), "max_exponent": fit(ds.fit_max_exponent)},
         "units": "per time unit", "parameters_used": {"source": f"{scene} ({field}, data)"},
     }
-    plot_subsystems(data_sub, out / "subsystems_data.png")
+    draw("subsystems", data_sub, out / "subsystems_data.png")
 
     numerics = dict(t_transient=0.0, t_align=min(10.0, window_time / 4), t_total=window_time)
     tan_sub = tangent_subsystems(scene, params, sizes=sizes, placements=placements, initial_state=start_state,
                                  progress=progress, **numerics)
-    plot_subsystems(tan_sub, out / "subsystems_tangent.png")
-    plot_rescaled(tan_sub, out / "subsystems_tangent_rescaled.png")
+    draw("subsystems", tan_sub, out / "subsystems_tangent.png")
+    draw("rescaled", tan_sub, out / "subsystems_tangent_rescaled.png")
 
     spec = lyapunov_spectrum(scene, params, exponents=spectrum_exponents, initial_state=start_state,
                              t_transient=0.0, t_align=min(20.0, spectrum_time / 4), t_total=spectrum_time,
                              progress=progress)
-    io.write_spectrum(out / "spectrum.h5", spec)
-    _plot_spectrum(spec, out / "spectrum.png")
+    storage.write_spectrum(out / "spectrum.h5", spec)
+    draw("spectrum", spec, out / "spectrum.png")
 
     summary = {
         "scene": scene, "parameters": sim.parameters, "t_total": t_total, "t_skip": t_skip,
@@ -106,21 +138,3 @@ def _finite(obj):
     if isinstance(obj, (list, tuple)):
         return [_finite(v) for v in obj]
     return obj
-
-
-def _plot_spectrum(spec, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5.5, 3.8))
-    i = np.arange(spec.exponents.size) + 1
-    ax.errorbar(i, spec.exponents, yerr=2 * spec.stderr, fmt="o", ms=3, capsize=2)
-    ax.axhline(0, color="k", lw=0.5)
-    ax.set_xlabel("i")
-    ax.set_ylabel("exponent (per time unit)")
-    ax.set_title(f"tangent-space spectrum, {spec.numerics.get('scene') or spec.system}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)

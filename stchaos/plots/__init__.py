@@ -1,1 +1,1 @@
-"""plots"""
+"""Pictures, one module per family; matplotlib is set up once, in :mod:`stchaos.plots.backend`."""

@@ -1,8 +1,10 @@
-"""Plots of :mod:`stchaos.run.bifurcation` results (matplotlib imported lazily, Agg backend)."""
+"""Plots of :mod:`stchaos.run.bifurcation` results."""
 
 from __future__ import annotations
 
 import numpy as np
+
+from stchaos.plots.backend import pyplot
 
 
 def plot_bifurcation(result, path: str, title: str | None = None) -> None:
@@ -23,11 +25,7 @@ def plot_bifurcation(result, path: str, title: str | None = None) -> None:
     within +-1 and logarithmic beyond, so that near-zero exponents of
     oscillations and strongly negative ones of fixed points both show.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     with_exp = any(e is not None for e in result.max_exponent)
     fig, axes = plt.subplots(2 if with_exp else 1, 1, figsize=(7, 5.2 if with_exp else 3.2), sharex=True, squeeze=False)
     ax = axes[0, 0]

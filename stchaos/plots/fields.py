@@ -1,19 +1,11 @@
-"""Pictures of simulation files (matplotlib, imported only here, Agg backend)."""
+"""Pictures of simulation files: kymographs and snapshots of every field."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from stchaos.errors import InputError
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from stchaos.plots.backend import pyplot
 
 
 def _fields(data) -> list[str]:
@@ -23,7 +15,7 @@ def _fields(data) -> list[str]:
 
 def kymograph(data: dict, path, title: str = "") -> None:
     """Space-time pictures of every field (time upwards)."""
-    plt = _pyplot()
+    plt = pyplot()
     names = _fields(data)
     fig, axes = plt.subplots(1, len(names), figsize=(5 * len(names), 6), squeeze=False)
     t, x = data["t"], data["x"]
@@ -42,11 +34,11 @@ def kymograph(data: dict, path, title: str = "") -> None:
 
 def snapshot(data: dict, path, time: float | None = None, title: str = "") -> float:
     """Profiles of every field at the saved time nearest ``time`` (default: the last). Returns that time."""
-    plt = _pyplot()
+    plt = pyplot()
     t = data["t"]
     i = len(t) - 1 if time is None else int(np.argmin(np.abs(t - time)))
     if time is not None and not (t[0] - 1e-9 <= time <= t[-1] + 1e-9):
-        raise InputError(f"--time {time:g} is outside the saved range {t[0]:g}..{t[-1]:g}")
+        raise InputError(f"time={time:g} is outside the saved range {t[0]:g}..{t[-1]:g}")
     names = _fields(data)
     fig, axes = plt.subplots(len(names), 1, figsize=(7, 2.6 * len(names)), sharex=True, squeeze=False)
     for ax, name in zip(axes[:, 0], names):

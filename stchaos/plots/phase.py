@@ -1,4 +1,4 @@
-"""Pictures of numerical phase diagrams (matplotlib, imported lazily, Agg backend).
+"""Pictures of numerical phase diagrams.
 
 :func:`phase_diagram_plot` draws a :class:`~stchaos.elastomer.phase_diagram.PhaseDiagram`
 over one or two varied parameters: one cell per grid point coloured by its
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from stchaos.errors import InputError
-from stchaos.plots.fields import _pyplot
+from stchaos.plots.backend import pyplot
 
 #: colour and short label of each class (Okabe-Ito colours where possible)
 PHASE_STYLE = {
@@ -47,13 +47,13 @@ def linear_classes(target, params: dict, x_name: str, x_values, y_name: str, y_v
     ``(resolution, resolution)`` (rows follow y), or None when the target is
     not an elastomer scene or a varied name does not enter M(q).
     """
-    from stchaos.run.spectrum import resolve_target
-    from stchaos.elastomer.linear_stability import LINEAR_PARAMS, discrete_dispersion
+    from stchaos.models.targets import resolve_target
+    from stchaos.elastomer.linear_stability import LINEAR_PARAMS, discrete_dispersion, is_elastomer
 
     if x_name not in LINEAR_PARAMS or y_name not in LINEAR_PARAMS:
         return None
-    system, _, _ = resolve_target(target, params)
-    if system.name != "elastomer":
+    system = resolve_target(target, params).system
+    if not is_elastomer(system):
         return None
     base = dict(system.values)
     xe, ye = _edges(np.asarray(x_values, dtype=float)), _edges(np.asarray(y_values, dtype=float))
@@ -84,14 +84,13 @@ def phase_diagram_plot(diagram, path, title: str = "", params: dict | None = Non
     InputError
         More than two varied parameters.
     """
-    from matplotlib.patches import Patch
-
     from stchaos.elastomer.linear_stability import PHASE_CLASSES
 
     names = list(diagram.vary)
     if len(names) > 2:
         raise InputError(f"a phase diagram picture takes one or two varied parameters, got {len(names)}")
-    plt = _pyplot()
+    plt = pyplot()
+    from matplotlib.patches import Patch
     xs = np.asarray(diagram.vary[names[0]], dtype=float)
     ys = np.asarray(diagram.vary[names[1]], dtype=float) if len(names) == 2 else np.array([0.0])
     grid = diagram.grid().reshape(xs.size, ys.size)  # first name slowest: rows follow x

@@ -1,4 +1,4 @@
-"""Pictures of the linear stability of the elastomer (matplotlib, imported lazily, Agg backend).
+"""Pictures of the linear stability of the elastomer.
 
 :func:`dispersion_plot` draws a :class:`~stchaos.elastomer.linear_stability.DispersionReport`
 (Re and Im of lambda_+- against q, continuum lines and the grid's modes as
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from stchaos.elastomer.linear_stability import PHASE_CLASSES
-from stchaos.plots.fields import _pyplot
+from stchaos.plots.backend import pyplot
 
 #: one colour per phase class (colour-blind friendly, Okabe-Ito)
 CLASS_COLOURS = {1: "#0072B2", 2: "#E69F00", 3: "#D55E00", 4: "#56B4E9", 5: "#999999"}
@@ -25,7 +25,7 @@ def _label(number: int) -> str:
 
 def dispersion_plot(report, path, title: str = "") -> None:
     """Re lambda, Im lambda and the eigenvector angle against q; exceptional points as dotted lines."""
-    plt = _pyplot()
+    plt = pyplot()
     c, d = report.continuum, report.discrete
     shown = d.q <= report.q_max * (1 + 1e-12)
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True,
@@ -71,7 +71,7 @@ def dispersion_plot(report, path, title: str = "") -> None:
 
 def stability_diagram_plot(diagram, path, title: str = "") -> None:
     """Phase classes as categorical colours, the near-exceptional region hatched, the exceptional line drawn."""
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 

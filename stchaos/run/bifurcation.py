@@ -27,7 +27,6 @@ References
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -39,6 +38,7 @@ from solvers.lyapunov import lyapunov_spectrum as _engine
 from solvers.schemes import IntegrationError, make_stepper
 
 from stchaos.errors import InputError
+from stchaos.run.settings import check_qr_intervals, checked_dt, qr_steps
 from stchaos.models.systems import SYSTEMS, System, get_system
 
 #: default number of steps between two samples of the observable (flows)
@@ -175,45 +175,9 @@ class BifurcationResult:
 # parameter ranges and observables
 
 
-def parse_range(text: str) -> tuple[str, np.ndarray]:
-    """``"NAME=START:STOP:STEP"`` -> (name, values from START to STOP inclusive)."""
-    name, sep, spec = str(text).partition("=")
-    parts = spec.split(":")
-    if not sep or not name.strip() or len(parts) != 3:
-        raise InputError(f"--vary takes NAME=START:STOP:STEP, got {text!r}")
-    try:
-        start, stop, step = (float(p) for p in parts)
-    except ValueError:
-        raise InputError(f"--vary takes numbers in NAME=START:STOP:STEP, got {text!r}") from None
-    return name.strip(), value_range(start, stop, step)
-
-
-def value_range(start: float, stop: float, step: float, max_values: int = 10000) -> np.ndarray:
-    """Values ``start, start + step, ...`` up to ``stop`` inclusive (within 1e-9 of a step)."""
-    if not all(math.isfinite(x) for x in (start, stop, step)):
-        raise InputError(f"START, STOP and STEP must be finite, got {start:g}:{stop:g}:{step:g}")
-    if step <= 0:
-        raise InputError(f"STEP must be positive, got {step:g}")
-    if stop < start:
-        raise InputError(f"STOP must be at least START, got {start:g}:{stop:g}")
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
-    if n > max_values:
-        raise InputError(f"{n} parameter values is too many (at most {max_values}); use a larger STEP")
-    return np.array([float(f"{start + step * i:.12g}") for i in range(n)])  # 0.30000000000000004 -> 0.3
-
-
-def state_names(system: System) -> tuple[str, ...]:
-    """Names of the state variables: the system module's ``STATE_NAMES``, else ``y0, y1, ...``."""
-    module = sys.modules.get(getattr(system.spec.make_kernels, "__module__", ""), None)
-    names = getattr(module, "STATE_NAMES", None)
-    if names is not None and len(names) == system.dim:
-        return tuple(names)
-    return tuple(f"y{i}" for i in range(system.dim))
-
-
 def observable_index(system: System, observable: str | None) -> tuple[int, str]:
     """Index and name of ``observable`` (a state name or ``y<i>``; default the first)."""
-    names = state_names(system)
+    names = system.state_names
     if observable is None:
         return 0, names[0]
     if observable in names:
@@ -440,9 +404,7 @@ def bifurcation_diagram(
     for label, x in (("init-scale", init_scale), ("runaway threshold", runaway_threshold)):
         if not (math.isfinite(x) and x > 0):
             raise InputError(f"{label} must be a positive finite number, got {x:g}")
-    dt = 1.0 if is_map else (num.dt if dt is None else float(dt))
-    if not (math.isfinite(dt) and dt > 0):
-        raise InputError(f"dt must be a positive finite number, got {dt:g}")
+    dt = checked_dt(base, dt)
     t_transient = num.t_transient if t_transient is None else float(t_transient)
     t_record = (200.0 if is_map else 0.5 * t_transient) if t_record is None else float(t_record)
     t_lyapunov = 0.25 * num.t_total if t_lyapunov is None else float(t_lyapunov)
@@ -456,9 +418,9 @@ def bifurcation_diagram(
     n_samples = int(round(t_record / (every * dt)))
     if n_samples < 3:
         raise InputError(f"t-record {t_record:g} holds fewer than 3 samples of {every * dt:g}; record longer")
-    qr_every = max(1, int(round(num.qr_time / dt)))
-    if t_lyapunov > 0 and t_lyapunov < 4 * qr_every * dt:
-        raise InputError(f"t-lyapunov {t_lyapunov:g} is shorter than 4 QR intervals of {qr_every * dt:g}")
+    qr_every = qr_steps(base, dt)
+    if t_lyapunov > 0:
+        check_qr_intervals("t_lyapunov", t_lyapunov, qr_every * dt)
     numerics = dict(scheme=num.scheme, dt=dt, t_transient=t_transient, t_record=t_record, t_lyapunov=t_lyapunov,
                     qr_every=qr_every, sample_every=every, n_initial=n_initial, seed=int(seed),
                     init_scale=init_scale, continuation=bool(continuation), runaway_threshold=runaway_threshold,

@@ -30,22 +30,6 @@ FINER = {"dt": -1, "qr_every": -1, "qr_time": -1, "t_total": +1, "exponents": +1
          "t_transient": +1, "t_align": +1}
 
 
-def parse_knob(text: str) -> tuple[str, list]:
-    """``"dt=0.01,0.005"`` -> ``("dt", [0.01, 0.005])`` (numbers where possible)."""
-    name, sep, values = text.partition("=")
-    name = name.strip()
-    items = [v.strip() for v in values.split(",") if v.strip()]
-    if not sep or not name or not items:
-        raise InputError(f"--knob takes NAME=V1,V2,..., got {text!r}")
-    parsed = []
-    for v in items:
-        try:
-            parsed.append(int(v) if v.lstrip("-").isdigit() else float(v))
-        except ValueError:
-            parsed.append(v)
-    return name, parsed
-
-
 def pareto_front(errors, times) -> list[bool]:
     """True for the settings no other setting beats in both error and time."""
     e, t = np.asarray(errors, dtype=float), np.asarray(times, dtype=float)
@@ -58,7 +42,7 @@ def pareto_front(errors, times) -> list[bool]:
 
 def _finest(name, values):
     if name not in FINER:
-        raise InputError(f"knob {name} has no known 'finest' value: give --reference FILE.json")
+        raise InputError(f"knob {name} has no known 'finest' value: give reference=FILE.json")
     return max(values) if FINER[name] > 0 else min(values)
 
 
@@ -93,26 +77,29 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
     """
     from solvers.schemes import IntegrationError, make_stepper
 
-    from stchaos.run.spectrum import lyapunov_spectrum, resolve_numerics, resolve_target
+    from stchaos.models.targets import resolve_target
+    from stchaos.run.settings import SpectrumSettings
+    from stchaos.run.spectrum import lyapunov_spectrum
 
     if not knobs:
-        raise InputError("give at least one --knob NAME=V1,V2,...")
+        raise InputError("give at least one knob (knob=NAME=V1,V2,...)")
     base = {**(params or {}), **{k: v for k, v in numerics.items() if v is not None}}
     leading = int(leading)
     if leading < 1:
-        raise InputError(f"--leading must be at least 1, got {leading}")
+        raise InputError(f"leading={leading}: must be at least 1")
 
     def warm(settings):
         """Load (or compile) the kernels of a setting, so that its timing is of the run alone."""
         p, n = _split(settings)
-        system, scene_num, _ = resolve_target(target, p)
-        num = resolve_numerics(system, scheme=n.get("scheme"), dt=n.get("dt"), scene=scene_num)
+        resolved = resolve_target(target, p)
+        system = resolved.system
+        num = SpectrumSettings.resolve(resolved.system, resolved.numerics, scheme=n.get("scheme"), dt=n.get("dt")).to_dict()
         make_stepper(num["scheme"], system.kernels, num["dt"]).advance(system.initial_state(np.random.default_rng(0)), 1)
 
     def start_state(settings):
         if initial_state is None:
             return None
-        system = resolve_target(target, _split(settings)[0])[0]
+        system = resolve_target(target, _split(settings)[0]).system
         y = np.asarray(initial_state, dtype=float).ravel()
         if y.size == system.dim:
             return y
@@ -132,7 +119,7 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
         ref, ref_time = run(finest, seed)
         check, _ = run(finest, seed + 1)
         if ref.exponents.size < leading:
-            raise InputError(f"the reference has {ref.exponents.size} exponents; --leading {leading} needs more")
+            raise InputError(f"the reference has {ref.exponents.size} exponents; leading={leading} needs more")
         ref_lam = ref.exponents[:leading]
         ref_unc = float(np.max(np.abs(check.exponents[:leading] - ref_lam)))
         ref_info = {"kind": "auto: finest value of every knob", "settings": finest, "wall_s": ref_time,
@@ -147,7 +134,7 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
         except (ValueError, KeyError, TypeError):
             raise InputError(f"reference file {path} must be JSON with an 'exponents' list") from None
         if ref_lam.size < leading:
-            raise InputError(f"the reference has {ref_lam.size} exponents; --leading {leading} needs more")
+            raise InputError(f"the reference has {ref_lam.size} exponents; leading={leading} needs more")
         ref_unc = None
         ref_info = {"kind": f"loaded from {path}", "exponents": ref_lam.tolist(), "uncertainty": None}
     rows = []
@@ -181,46 +168,6 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
         rows[i]["pareto"] = f
     return {"target": target, "base": base, "leading": leading, "reference": ref_info, "rows": rows,
             "digits_note": "an error e gives about -log10(e / |lambda1|) correct digits of lambda1"}
-
-
-def plot_cost(d: dict, path) -> None:
-    """Error against wall time, one marker per knob, the Pareto front joined.
-
-    Each error carries a bar of one standard error of the run's own leading
-    exponents (the largest of them): an error inside its bar is noise, not
-    discretisation, so a Pareto front through such points follows chance.
-    On the log axis a bar reaching zero is cut at a tenth of its point.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    rows = [r for r in d["rows"] if r["error"] is not None]  # failed settings have no error to draw
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    for name in dict.fromkeys(r["knob"] for r in rows):
-        sel = [r for r in rows if r["knob"] == name]
-        y = np.array([max(r["error"], 1e-16) for r in sel])
-        bar = np.array([max(r["stderr"]) if r["stderr"] else 0.0 for r in sel])
-        ax.errorbar([r["wall_s"] for r in sel], y, yerr=[np.minimum(bar, 0.9 * y), bar], fmt="o", ms=4,
-                    capsize=2, lw=0.8, label=name)
-        for r in sel:
-            ax.annotate(f"{r['value']}", (r["wall_s"], max(r["error"], 1e-16)), fontsize=6)
-    front = sorted((r["wall_s"], max(r["error"], 1e-16)) for r in rows if r["pareto"])
-    if front:
-        ax.plot(*zip(*front), "k-", lw=0.8, label="Pareto front")
-    unc = d["reference"].get("uncertainty")
-    if unc:
-        ax.axhline(unc, color="grey", ls=":", label="reference uncertainty")
-    ax.set_xlabel("wall time (s)")
-    ax.set_ylabel(f"error of the {d['leading']} leading exponent(s)\n(bars: one standard error)")
-    ax.legend(fontsize=7)
-    ax.set_title(f"{d['target']}: accuracy against time")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def digits(error: float, value: float) -> float:

@@ -21,7 +21,6 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,51 +28,15 @@ import numpy as np
 from analysis.line_fits import linear_fit
 
 from stchaos.errors import InputError
-
-#: the per-length quantities that are fitted against length
-MEASURES = ("n_positive", "kaplan_yorke_dimension", "ks_entropy", "max_exponent")
-
-
-@dataclass
-class ScalingResult:
-    """Spectra against system length, the derived measures and their linear fits."""
-
-    target: str
-    lengths: list
-    grid_points: list
-    spectra: list = field(default_factory=list)   # SpectrumResult per length
-    fits: dict = field(default_factory=dict)       # measure -> LinearFit or None
-    wall_s: float = 0.0
-    reused: list = field(default_factory=list)     # lengths taken from an existing out file, not recomputed
-
-    def measures(self) -> dict:
-        return {m: [getattr(r, m) if m != "max_exponent" else float(r.exponents[0]) for r in self.spectra]
-                for m in MEASURES}
-
-    def to_dict(self) -> dict:
-        meas = self.measures()
-        return {
-            "target": self.target,
-            "lengths": self.lengths,
-            "grid_points": self.grid_points,
-            "exponents": [r.exponents.tolist() for r in self.spectra],
-            "stderr": [r.stderr.tolist() for r in self.spectra],
-            **meas,
-            "fits": {m: (f.to_dict() if f is not None else None) for m, f in self.fits.items()},
-            "density": [{"i_over_L": ((np.arange(r.exponents.size) + 1) / L).tolist(),
-                         "exponents": r.exponents.tolist()} for L, r in zip(self.lengths, self.spectra)],
-            "numerics": [r.numerics for r in self.spectra],
-            "wall_s": self.wall_s,
-            "reused": self.reused,
-        }
-
+from stchaos.results import SCALING_MEASURES as MEASURES  # noqa: F401  (the measures fitted against length)
+from stchaos.results import ScalingResult
 
 def _parse_lengths(lengths) -> list[float]:
     if isinstance(lengths, str):
         try:
             lengths = [float(v) for v in lengths.split(",") if v.strip()]
         except ValueError:
-            raise InputError(f"--lengths takes comma-separated numbers, got {lengths!r}") from None
+            raise InputError(f"lengths= takes comma-separated numbers, got {lengths!r}") from None
     lengths = sorted(set(float(v) for v in lengths))
     if len(lengths) < 2:
         raise InputError("give at least two different lengths to fit against")
@@ -114,7 +77,7 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
         another in this process (the default). The result is the same either
         way (same seeds, same numerics).
     out : path, optional
-        HDF5 file (:func:`stchaos.storage.files.write_scaling`) rewritten after every
+        HDF5 file (:func:`stchaos.storage.write_scaling`) rewritten after every
         length, so that a killed or failed run keeps the lengths it finished.
         If it exists, it must hold a run with the same settings (lengths may
         differ): its complete lengths are reused, not recomputed, so a rerun
@@ -131,19 +94,19 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
         A length blew up (the message names the length, and ``out`` where
         the lengths before it are kept).
     """
-    import stchaos.storage.files as io
-    from stchaos.run.spectrum import resolve_target
+    from stchaos import storage
+    from stchaos.models.targets import resolve_target
 
     start = time.perf_counter()
     lengths = _parse_lengths(lengths)
     params = dict(params or {})
     if "length" in params or "n" in params:
-        raise InputError("length and n are set by --lengths (at the scene's grid spacing); do not --set them")
+        raise InputError("length and n are set by lengths= (at the scene's grid spacing); do not set= them")
     if (exponents is None) == (fraction is None):
-        raise InputError("give exactly one of --exponents K or --fraction F")
+        raise InputError("give exactly one of exponents=K or fraction=F")
     if fraction is not None and not 0 < fraction <= 1:
-        raise InputError(f"--fraction must be in (0, 1], got {fraction}")
-    system, _, _ = resolve_target(target, params)
+        raise InputError(f"fraction={fraction}: must be in (0, 1]")
+    system = resolve_target(target, params).system
     if "length" not in system.values or "n" not in system.values:
         raise InputError(f"{target} has no length and n parameters to scale")
     dx = system.values["length"] / system.values["n"]
@@ -151,7 +114,7 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
     for L in lengths:
         n = max(8, int(round(L / dx)))
         sized = {**params, "length": L, "n": n}
-        sys_L, _, _ = resolve_target(target, sized)
+        sys_L = resolve_target(target, sized).system
         k = exponents if exponents is not None else max(1, math.ceil(fraction * sys_L.kernels.tangent_dim))
         if k > sys_L.kernels.tangent_dim:
             raise InputError(f"{k} exponents asked at length {L:g}, but its tangent dimension is {sys_L.kernels.tangent_dim}")
@@ -169,7 +132,7 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
     result.fits = _fits(result)
     result.wall_s = time.perf_counter() - start
     if out is not None:
-        io.write_scaling(out, result, settings, "complete")
+        storage.write_scaling(out, result, settings, "complete")
     return result
 
 
@@ -191,22 +154,22 @@ def _settings(target, params, exponents, fraction, numerics) -> dict:
 
 def _reusable(out, settings, plan) -> dict:
     """The complete lengths of an existing ``out`` file that this run would compute the same way."""
-    import stchaos.storage.files as io
+    from stchaos import storage
 
-    io.check_writable(out)
+    storage.check_writable(out)
     if not Path(out).exists():
         return {}
-    old, done = io.read_scaling(out)
+    old, done = storage.read_scaling(out)
     if old != settings:
         diff = ", ".join(f"{key}: {old.get(key)!r} there, {settings[key]!r} now"
                          for key in settings if old.get(key) != settings[key])
-        raise InputError(f"{out} holds a scaling run with other settings ({diff}); give another --out "
+        raise InputError(f"{out} holds a scaling run with other settings ({diff}); choose another out= "
                          "or the same settings to resume it")
     sizes = {L: (n, k) for L, n, _, k in plan}
     dropped = [L for L in sorted(done) if L not in sizes]
     if dropped:  # rewriting the file without them would lose them
-        raise InputError(f"{out} holds lengths {', '.join(f'{L:g}' for L in dropped)} that --lengths leaves out; "
-                         "include them (the run then extends the file) or give another --out")
+        raise InputError(f"{out} holds lengths {', '.join(f'{L:g}' for L in dropped)} that lengths= leaves out; "
+                         "include them (the run then extends the file) or choose another out=")
     return {L: entry for L, entry in done.items() if sizes[L] == (entry[0], entry[1].exponents.size)}
 
 
@@ -236,18 +199,17 @@ class _Record:
             self._write(f"failed: {message}", None if partial is None else (L, n, partial))
             kept = len(self.done)
             message += f"; the {kept} complete length{'s' if kept != 1 else ''} {'are' if kept != 1 else 'is'} in {self.out}"
-        new = IntegrationError(message, getattr(err, "time", math.nan), getattr(err, "completed", 0))
-        new.partial = getattr(err, "partial", None)
-        return new
+        return IntegrationError(message, getattr(err, "time", math.nan), getattr(err, "completed", 0),
+                                partial=getattr(err, "partial", None))
 
     def _write(self, status, failed=None):
-        import stchaos.storage.files as io
+        from stchaos import storage
 
         if self.out is None:
             return
         result = self.result()
         result.fits = _fits(result)
-        io.write_scaling(self.out, result, self.settings, status, failed)
+        storage.write_scaling(self.out, result, self.settings, status, failed)
 
 
 def _in_process(target, plan, numerics, progress, record) -> None:
@@ -268,7 +230,8 @@ def _on_cluster(target, plan, numerics, scheduler, workers, progress, record) ->
     """The lengths of ``plan`` as sweep points on a dask cluster, recorded as each finishes."""
     from solvers.schemes import IntegrationError
 
-    from stchaos.run.sweep import PointTask, check_cluster, check_point, run_points
+    from stchaos.run.cluster import check_cluster, run_points
+    from stchaos.run.grid import PointTask, check_point
 
     check_cluster(scheduler, workers)
     numerics = {k: v for k, v in numerics.items() if v is not None}
@@ -293,47 +256,9 @@ def _on_cluster(target, plan, numerics, scheduler, workers, progress, record) ->
     for (L, n, _, _), outcome in zip(plan, outcomes):
         if outcome.status != "complete":
             if outcome.error_type == "IntegrationError":
-                err = IntegrationError(outcome.message, math.nan, 0)
-                err.partial = outcome.result  # what the point computed before it failed (or None)
-                raise record.failed(L, n, err)
+                # what the point computed before it failed (or None)
+                raise record.failed(L, n, IntegrationError(outcome.message, math.nan, 0, partial=outcome.result))
             message = f"length {L:g}: {outcome.message}"
             if outcome.error_type == "InputError":
                 raise InputError(message)
             raise RuntimeError(message)
-
-
-def plot_scaling(result: ScalingResult, path) -> None:
-    """Four panels: n_positive, D_KY, h_KS against L with fits, and the density collapse."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    meas = result.measures()
-    L = np.array(result.lengths)
-    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
-    for ax, m, label in zip(axes.flat[:3], MEASURES[:3], ("positive exponents", "Kaplan-Yorke dimension",
-                                                           "KS entropy")):
-        vals = np.array([np.nan if v is None else v for v in meas[m]], dtype=float)
-        ax.plot(L, vals, "o")
-        fit = result.fits.get(m)
-        if fit is not None:
-            xs = np.linspace(0, L.max() * 1.05, 50)
-            ax.plot(xs, fit.slope * xs + fit.intercept, "-",
-                    label=f"slope {fit.slope:.3g} ± {fit.slope_stderr:.2g}, r² = {fit.r2:.3f}")
-            ax.legend(fontsize=8)
-        ax.set_xlabel("L")
-        ax.set_ylabel(label)
-    ax = axes.flat[3]
-    for Lk, res in zip(result.lengths, result.spectra):
-        i = np.arange(res.exponents.size) + 1
-        ax.plot(i / Lk, res.exponents, ".-", ms=3, label=f"L = {Lk:g}")
-    ax.axhline(0, color="k", lw=0.5)
-    ax.set_xlabel("i / L")
-    ax.set_ylabel("exponent")
-    ax.set_title("Lyapunov density")
-    ax.legend(fontsize=7)
-    fig.suptitle(f"{result.target}: size scaling")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)

@@ -62,10 +62,12 @@ def tangent_subsystems(target, params=None, *, sizes=(1, 2, 4, 8, 16), placement
         ``rescaled`` (exponent against ``j / s``), ``parameters_used``,
         ``units``, ``wall_s``.
     """
-    from stchaos.run.spectrum import lyapunov_spectrum, resolve_target
+    from stchaos.models.targets import resolve_target
+    from stchaos.run.spectrum import lyapunov_spectrum
 
     start = time.perf_counter()
-    system, _, scene_name = resolve_target(target, params)
+    resolved = resolve_target(target, params)
+    system, scene_name = resolved.system, resolved.scene
     nf = system.kernels.n_fields
     n_sites = system.dim // nf
     sizes = sorted(int(s) for s in sizes)
@@ -122,22 +124,3 @@ def tangent_subsystems(target, params=None, *, sizes=(1, 2, 4, 8, 16), placement
         "units": "per time unit",
         "wall_s": time.perf_counter() - start,
     }
-
-
-def plot_rescaled(d: dict, path) -> None:
-    """Subsystem spectra against ``j / s`` on one plot (they collapse when chaos is extensive)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    for r in d["rescaled"]:
-        ax.plot(r["j_over_s"], r["exponents"], ".-", ms=3, label=f"s = {r['s']}")
-    ax.axhline(0, color="k", lw=0.5)
-    ax.set_xlabel("j / s")
-    ax.set_ylabel("subsystem exponent (mean over placements)")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)

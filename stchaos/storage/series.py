@@ -94,13 +94,13 @@ def _spacing(t, what: str) -> float:
     if t.ndim != 1 or t.size < 2:
         raise InputError(f"{what} must hold at least 2 times to give a sampling interval")
     if not np.all(np.isfinite(t)):
-        raise InputError(f"{what} holds NaN or inf; fix the time stamps, or give --dt")
+        raise InputError(f"{what} holds NaN or inf; fix the time stamps, or give dt=")
     step = np.diff(t)
     dt = float((t[-1] - t[0]) / (t.size - 1))
     tol = SPACING_RTOL * abs(dt) + SPACING_ATOL * float(np.max(np.abs(t)))
     if dt <= 0 or float(np.max(np.abs(step - dt))) > tol:
         raise InputError(f"{what} is not evenly spaced (steps from {step.min():g} to {step.max():g}); "
-                         "resample the series evenly, or give --dt")
+                         "resample the series evenly, or give dt=")
     return dt
 
 
@@ -109,7 +109,7 @@ def _given_dt(dt) -> float | None:
         return None
     dt = float(dt)
     if not math.isfinite(dt) or dt <= 0:
-        raise InputError(f"--dt must be a positive finite number, got {dt:g}")
+        raise InputError(f"dt={dt:g}: must be a positive finite number")
     return dt
 
 
@@ -191,13 +191,13 @@ def read_text(path, column=None, dt=None, *, multi: bool = False) -> Series:
             raise InputError(f"{path.name} has only a time column; there is no series to read")
         if len(cols) > 1 and not multi:
             known = ", ".join(names[i] for i in cols) if names else f"0 to {n_cols - 1}"
-            raise InputError(f"{path.name} has {len(cols)} data columns ({known}); choose one with --column")
+            raise InputError(f"{path.name} has {len(cols)} data columns ({known}); choose one with column=")
     else:
         if isinstance(column, (int, np.integer)):
             column = str(int(column))
         cols = _pick_columns(column, names, n_cols, path)
         if len(cols) > 1 and not multi:
-            raise InputError(f"this estimator takes one column, got {len(cols)} ({column}); give one with --column")
+            raise InputError(f"this estimator takes one column, got {len(cols)} ({column}); give one with column=")
     use = cols + ([time_cols[0]] if time_cols else [])
     try:
         table = np.loadtxt(path, delimiter=delim, skiprows=_header_rows(path) if header else 0, usecols=use,
@@ -243,7 +243,7 @@ def _select_columns(arr, column, multi, path, what, kind, name_of, too_many):
     label = [what.removeprefix("dataset ")]
     if column is not None:
         if arr.ndim != 2:
-            raise InputError(f"{what} is {arr.ndim}-D (shape {arr.shape}); --column needs a 2-D (time, column) {kind}")
+            raise InputError(f"{what} is {arr.ndim}-D (shape {arr.shape}); column= needs a 2-D (time, column) {kind}")
         cols = _pick_columns(str(column), [], arr.shape[1], path)
         arr = arr[:, cols]
         label = [name_of(c) for c in cols]
@@ -253,7 +253,7 @@ def _select_columns(arr, column, multi, path, what, kind, name_of, too_many):
         if arr.shape[1] == 1:
             arr = arr[:, 0]
         else:
-            raise InputError(f"{what} is 2-D (shape {arr.shape}); choose a column with --column I")
+            raise InputError(f"{what} is 2-D (shape {arr.shape}); choose a column with column=I")
     if arr.ndim > 2:
         raise InputError(f"{what} is {arr.ndim}-D (shape {arr.shape}); {too_many}")
     return arr, label
@@ -335,7 +335,7 @@ def _h5_dataset(f, path: Path, dataset):
         data_names = [n for n in names if n.split("/")[-1] not in TIME_NAMES + ("x",)]
         if len(data_names) != 1:
             shown = ", ".join(names[:12]) + (" ..." if len(names) > 12 else "") if names else "none"
-            raise InputError(f"{path.name} holds {len(names)} datasets ({shown}); choose one with --dataset PATH")
+            raise InputError(f"{path.name} holds {len(names)} datasets ({shown}); choose one with dataset=PATH")
         dataset = data_names[0]
     obj = f.get(dataset)
     if obj is None:
@@ -394,7 +394,7 @@ def read_series(path, column=None, dataset=None, dt=None, *, multi: bool = False
     path = _check_file(path)
     kind = _kind(path)
     if dataset is not None and kind != "hdf5":
-        raise InputError(f"--dataset applies to HDF5 files; {path.name} is not one")
+        raise InputError(f"dataset= applies to HDF5 files; {path.name} is not one")
     if kind == "text":
         return read_text(path, column, dt, multi=multi)
     if kind == "npy":
@@ -428,7 +428,7 @@ def read_field(path, field: str = "rho", dataset=None, dt=None) -> Series:
         ds = _h5_dataset(f, path, dataset if dataset is not None else field)
         if ds.ndim != 2:
             raise InputError(f"dataset {ds.name} of {path.name} is {ds.ndim}-D (shape {ds.shape}); a field must be "
-                             "2-D (time, space): give a (time, space) dataset with --dataset")
+                             "2-D (time, space): give a (time, space) dataset with dataset=")
         arr = np.asarray(ds[()], dtype=float)
         dt_v, dt_src = _h5_dt(f, ds, dt, arr.shape[0])
         attrs = {k: _plain(v) for k, v in f.attrs.items()}

@@ -38,7 +38,7 @@ def field():
 
 
 def simulation_file(path, rho, save_every=1.0):
-    """A file in the layout 'stchaos simulate' writes (README / stchaos.storage.files.write_simulation)."""
+    """A file in the layout 'stchaos simulate' writes (README / stchaos.storage.write_simulation)."""
     n_t, n = rho.shape
     with h5py.File(path, "w") as f:
         f.attrs.update(kind="simulation", system="elastomer", scene="synthetic", status="complete",

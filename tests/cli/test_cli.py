@@ -8,7 +8,9 @@ import h5py
 import numpy as np
 import pytest
 
+from stchaos import lyapunov_spectrum
 from stchaos.cli import main
+from stchaos.errors import InputError
 
 JSON_KEYS = {"system", "parameters", "exponents", "stderr", "n_positive", "kaplan_yorke_dimension",
              "ks_entropy", "sum_check", "t_total", "wall_s"}
@@ -92,3 +94,20 @@ def test_spectrum_warns_when_the_grid_does_not_resolve_the_final_state(capsys):
     assert set(d["resolution"]) == {"u"} and d["resolution"]["u"] < 1e-3 and "warning" not in captured.err
     assert main(["spectrum", "lorenz63", "--t-total", "100", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["resolution"] == {}
+
+
+def test_library_messages_name_the_flags_of_the_command(capsys):
+    """The library names settings as keywords (t_total=...); the CLI says them as its flags."""
+    from stchaos.cli import in_flags
+
+    flags = {"t_total": "--t-total", "dt": "--dt", "column": "--column"}
+    assert in_flags("t_total=0.01 is shorter than 4 QR intervals of 0.01; use t_total=0.04 or more", flags) == \
+        "--t-total 0.01 is shorter than 4 QR intervals of 0.01; use --t-total 0.04 or more"
+    assert in_flags("choose one with column=", flags) == "choose one with --column"
+    assert in_flags("with scheme rk4 and dt=0.1; (dt=0.025)", flags) == "with scheme rk4 and --dt 0.1; (--dt 0.025)"
+    assert in_flags("my_dt=3 stays", flags) == "my_dt=3 stays"  # only whole option names
+    assert main(["spectrum", "lorenz63", "--t-total", "0.01"]) == 2
+    err = capsys.readouterr().err
+    assert "--t-total 0.01 is shorter than 4 QR intervals" in err and "t_total=" not in err
+    with pytest.raises(InputError, match=r"t_total=0.01 is shorter than 4 QR intervals"):
+        lyapunov_spectrum("lorenz63", t_total=0.01)

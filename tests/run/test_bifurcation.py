@@ -8,7 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from stchaos.run.bifurcation import bifurcation_diagram, count_distinct, local_maxima, parse_range, stability_crossings, value_range
+from stchaos.cli.parsing import parse_range, value_range
+from stchaos.run.bifurcation import bifurcation_diagram, count_distinct, local_maxima, stability_crossings
 from stchaos.cli import main
 from stchaos.errors import InputError
 from stchaos.models.systems import SYSTEMS

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from stchaos.cli import main
-from stchaos.run.cost import accuracy_cost, digits, parse_knob, pareto_front, plot_cost
+from stchaos.plots.cost import plot_cost
+from stchaos.cli.parsing import parse_knob
+from stchaos.run.cost import accuracy_cost, digits, pareto_front
 
 
 def test_parse_knob():
@@ -79,11 +81,11 @@ def test_qr_time_of_a_scene_has_a_finest_value():
 
 def test_runs_start_from_a_given_state_remapped_to_each_grid(tmp_path):
     """--initial: every run starts from the given state; the n knob gets it remapped to its grid."""
-    from stchaos.run.spectrum import resolve_target
+    from stchaos.models.targets import resolve_target
 
     ref = tmp_path / "ref.json"
     ref.write_text(json.dumps({"exponents": [0.048]}))  # KS L = 22 (REFERENCES.md)
-    system = resolve_target("ks", {"length": 22.0, "n": 64})[0]
+    system = resolve_target("ks", {"length": 22.0, "n": 64}).system
     y0 = system.initial_state(np.random.default_rng(0))
     d = accuracy_cost("ks", {"length": 22.0, "n": 64}, knobs={"n": [32, 64]}, reference=str(ref),
                       initial_state=y0, t_total=20.0, t_transient=0.0, t_align=5.0)

@@ -53,7 +53,7 @@ def test_out_file_of_other_settings_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "other settings" in err and "seed" in err
     assert out.read_bytes() == before  # nothing lost
-    with pytest.raises(InputError, match="holds lengths 22 that --lengths leaves out"):
+    with pytest.raises(InputError, match="holds lengths 22 that lengths= leaves out"):
         size_scaling("ks", lengths=[16, 28], out=out, **KW)  # rewriting the file would lose L = 22
     assert out.read_bytes() == before
     with pytest.raises(InputError, match="same to 6 significant digits"):

@@ -12,9 +12,11 @@ import numpy as np
 import pytest
 
 from stchaos import cli
-import stchaos.run.sweep as sweep_mod
+import stchaos.run.cluster as cluster_mod
 from stchaos.errors import InputError
-from stchaos.run.sweep import build_points, parse_vary, sweep
+from stchaos.cli.parsing import parse_vary
+from stchaos.run.grid import build_points
+from stchaos.run.sweep import sweep
 
 CHEAP = dict(t_total=50.0, t_transient=5.0, t_align=5.0)  # lorenz63: a few ms per point once loaded
 
@@ -96,7 +98,7 @@ def test_cli_user_errors_exit_2_with_one_line(args, fragment, tmp_path, capsys, 
     def no_cluster(*a, **k):
         raise AssertionError("a cluster was started before the input was validated")
 
-    monkeypatch.setattr(sweep_mod, "dask_client", no_cluster)
+    monkeypatch.setattr(cluster_mod, "dask_client", no_cluster)
     out = tmp_path / "s.h5"
     try:
         rc = cli.main(["sweep", "lorenz63", *args, "--t-total", "50", "--out", str(out)])
@@ -109,12 +111,12 @@ def test_cli_user_errors_exit_2_with_one_line(args, fragment, tmp_path, capsys, 
 
 
 def test_cli_refuses_a_file_of_another_sweep(tmp_path, capsys, monkeypatch):
-    import stchaos.storage.files as io
+    from stchaos import storage
 
-    monkeypatch.setattr(sweep_mod, "dask_client", lambda *a, **k: (_ for _ in ()).throw(AssertionError()))
+    monkeypatch.setattr(cluster_mod, "dask_client", lambda *a, **k: (_ for _ in ()).throw(AssertionError()))
     out = tmp_path / "s.h5"
     settings = {"target": "lorenz63", "measure": "spectrum", "vary": ["rho"], "params": {}, "numerics": {"t_total": 50.0}}
-    io.write_sweep_points(out, settings, [], "spectrum")
+    storage.write_sweep_points(out, settings, [], "spectrum")
     before = out.read_bytes()
     rc = cli.main(["sweep", "lorenz63", "--vary", "rho=1,2", "--t-total", "60", "--out", str(out)])
     err = capsys.readouterr().err
@@ -210,7 +212,7 @@ def test_killed_cli_sweep_leaves_a_readable_file_and_resumes(tmp_path):
 
 @pytest.fixture(scope="module")
 def cluster_address():
-    with sweep_mod.local_cluster(2) as cluster:
+    with cluster_mod.local_cluster(2) as cluster:
         yield cluster.scheduler_address
 
 
@@ -240,19 +242,20 @@ def test_worker_exception_is_a_failed_point(tmp_path, cluster_address, monkeypat
     """Any exception in the worker (here a task that cannot even be unpickled there) is recorded."""
     tasks = build_points("lorenz63", {"rho": [28.0, 29.0]}, numerics=CHEAP)
     tasks[1].params["rho"] = _Unpicklable()
-    outcomes = sweep_mod.run_points("lorenz63", tasks, scheduler=cluster_address)
+    outcomes = cluster_mod.run_points("lorenz63", tasks, scheduler=cluster_address)
     assert outcomes[0].status == "complete"
     assert outcomes[1].status.startswith("failed: ") and outcomes[1].result is None
 
 
-def test_compute_point_turns_any_exception_into_a_status(monkeypatch):
-    import stchaos.run.spectrum
+def test_compute_point_turns_any_exception_into_a_status():
+    import dataclasses
+
+    from stchaos.run.measures import SPECTRUM
 
     def broken(*args, **kwargs):
         raise ZeroDivisionError("division by zero somewhere deep")
 
-    monkeypatch.setattr(stchaos.run.spectrum, "lyapunov_spectrum", broken)
-    outcome = sweep_mod.compute_point("lorenz63", {}, {}, "spectrum")
+    outcome = cluster_mod.compute_point("lorenz63", {}, {}, dataclasses.replace(SPECTRUM, compute=broken))
     assert outcome.status == "failed: ZeroDivisionError: division by zero somewhere deep"
     assert outcome.error_type == "ZeroDivisionError" and outcome.result is None
 

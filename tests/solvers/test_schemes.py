@@ -1,5 +1,5 @@
 """Steppers: the tangent step is the derivative of the state step; compiled steppers
-against NumPy references; the exponential scheme converges at order 4."""
+against NumPy references. The observed orders are in test_convergence.py."""
 
 import numpy as np
 import pytest
@@ -83,21 +83,6 @@ def test_map_iteration_matches_numpy_reference(rng):
     for _ in range(30):
         ref = system.rhs_reference(ref)
     np.testing.assert_allclose(_advance(make_stepper("map", system.kernels, 1.0), y, 30), ref, rtol=1e-9)
-
-
-def test_etdrk4_converges_at_fourth_order(rng):
-    system = get_system("ks", {"n": 32})
-    y0 = system.initial_state(rng)
-    t = 4.0
-    finals = {}
-    for dt in (0.2, 0.1, 0.05, 0.025):
-        finals[dt] = _advance(make_stepper("etdrk4", system.kernels, dt), y0, int(round(t / dt)))
-    e1 = np.linalg.norm(finals[0.2] - finals[0.025])
-    e2 = np.linalg.norm(finals[0.1] - finals[0.025])
-    e3 = np.linalg.norm(finals[0.05] - finals[0.025])
-    # Richardson: differences to the finest run shrink by ~2^4 per halving
-    order = np.log2((e1 - e3) / (e2 - e3)) if e2 > e3 else np.log2(e1 / e2)
-    assert 3.5 < np.log2(e1 / e2) < 4.8 or 3.5 < order < 4.8, (e1, e2, e3)
 
 
 def test_etdrk4_and_rk4_agree_on_ks(rng):

@@ -38,7 +38,7 @@ def test_csv_without_header_whitespace(tmp_path):
 
 def test_csv_errors(csv_file, tmp_path):
     path, _ = csv_file
-    with pytest.raises(InputError, match="choose one with --column"):
+    with pytest.raises(InputError, match="choose one with column="):
         read_series(path)
     with pytest.raises(InputError, match="no column 'z'; columns: t, x, y"):
         read_series(path, column="z")
@@ -103,7 +103,7 @@ def test_hdf5_series_and_dt_sources(tmp_path):
     s = read_series(path, dataset="obs/b")
     assert s.dt == pytest.approx(0.1) and s.dt_source == "spacing of dataset /t"
     assert read_series(path, dataset="two", column=2).data.shape == (30,)
-    with pytest.raises(InputError, match="choose one with --dataset"):
+    with pytest.raises(InputError, match="choose one with dataset="):
         read_series(path)
     with pytest.raises(InputError, match="no dataset 'nope'; datasets: obs/a, obs/b"):
         read_series(path, dataset="nope")

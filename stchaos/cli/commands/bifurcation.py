@@ -63,14 +63,15 @@ def print_result(res) -> None:
 
 def run(args) -> int:
     import stchaos.run.bifurcation as bif
+    from stchaos.cli.parsing import parse_range
 
-    name, values = bif.parse_range(args.vary)
+    name, values = parse_range(args.vary)
     if args.plot is not None:
-        import stchaos.storage.files as io
+        from stchaos import storage
 
         if not args.plot.lower().endswith(".png"):
             raise InputError(f"--plot writes a PNG; give a FILE.png, got {args.plot!r}")
-        io.check_writable(args.plot)
+        storage.check_writable(args.plot)
     progress = Progress.for_args(args)
     try:
         res = bif.bifurcation_diagram(
@@ -82,7 +83,7 @@ def run(args) -> int:
     finally:
         progress.close()
     if args.plot:
-        from stchaos.plots.fields.bifurcation import plot_bifurcation
+        from stchaos.plots.bifurcation import plot_bifurcation
 
         plot_bifurcation(res, args.plot)
     if args.json:

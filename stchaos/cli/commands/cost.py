@@ -34,11 +34,13 @@ def register(sub):
 
 
 def run(args) -> int:
-    import stchaos.storage.files as io
-    from stchaos.run.cost import accuracy_cost, parse_knob, plot_cost
+    from stchaos import storage
+    from stchaos.plots.cost import plot_cost
+    from stchaos.cli.parsing import parse_knob
+    from stchaos.run.cost import accuracy_cost
 
     if args.plot:
-        io.check_writable(args.plot)
+        storage.check_writable(args.plot)
     knobs = dict(parse_knob(k) for k in args.knob)
     progress = Progress.for_args(args)
     try:
@@ -46,7 +48,7 @@ def run(args) -> int:
                           leading=args.leading, seed=args.seed, progress=progress, dt=args.dt,
                           t_total=args.t_total, t_transient=args.t_transient, t_align=args.t_align,
                           exponents=args.exponents,
-                          initial_state=io.last_state(args.initial) if args.initial else None)
+                          initial_state=storage.last_state(args.initial) if args.initial else None)
     finally:
         progress.close()
     if args.plot:

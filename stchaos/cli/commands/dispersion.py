@@ -55,11 +55,11 @@ def run(args) -> int:
     import stchaos.elastomer.linear_stability as ls
 
     if args.plot is not None:
-        import stchaos.storage.files as io
+        from stchaos import storage
 
         if not args.plot.lower().endswith(".png"):
             raise InputError(f"--plot writes a PNG; give a FILE.png, got {args.plot!r}")
-        io.check_writable(args.plot)
+        storage.check_writable(args.plot)
     if args.q_max is not None and args.q_max <= 0:
         raise InputError(f"--q-max must be positive, got {args.q_max:g}")
     if args.points < 3:
@@ -67,7 +67,7 @@ def run(args) -> int:
     name, values = ls.scene_values(args.scene, parse_set(args.set))
     rep = ls.dispersion_report(values, name, q_max=args.q_max, points=args.points)
     if args.plot:
-        from stchaos.plots.fields.stability import dispersion_plot
+        from stchaos.plots.stability import dispersion_plot
 
         dispersion_plot(rep, args.plot)
     if args.json:

@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import json
-import math
 import time
 
-import numpy as np
-
 from stchaos.errors import InputError
-from stchaos.cli.common import finite_float
+from stchaos.cli.common import finite_float, json_safe
 
 METHODS = ("rosenstein", "kantz", "spectrum")
 
@@ -61,21 +58,6 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def _clean(value):
-    """JSON-safe: numpy scalars and arrays to Python, NaN and inf to null."""
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _clean(value.tolist())
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def estimate(series, args) -> dict:
     """Run the chosen estimator on ``series`` (a :class:`stchaos.storage.series.Series`); the JSON dict."""
     from analysis.validation import DataError
@@ -118,7 +100,7 @@ def estimate(series, args) -> dict:
         out.update(max_exponent=res.exponent, uncertainty=res.uncertainty, fit_region=list(res.fit_region),
                    fit_r2=res.fit.r2, saturated=res.saturated)
     out.update(parameters_used=params, n_points=res.n_points, wall_s=wall, units=units)
-    return _clean(out)
+    return json_safe(out)
 
 
 def print_estimate(d: dict) -> None:

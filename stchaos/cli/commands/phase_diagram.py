@@ -79,17 +79,17 @@ def print_table(d) -> None:
 def run(args) -> int:
     from stchaos.errors import InputError
     from stchaos.elastomer.phase_diagram import FAILED, phase_diagram
-    from stchaos.run.sweep import parse_varies
+    from stchaos.cli.parsing import parse_varies
 
     vary = parse_varies(args.vary)
     if args.plot is not None:
-        import stchaos.storage.files as io
+        from stchaos import storage
 
         if not args.plot.lower().endswith(".png"):
             raise InputError(f"--plot writes a PNG; give a FILE.png, got {args.plot!r}")
         if len(vary) > 2:
             raise InputError(f"--plot draws one or two varied parameters, got {len(vary)}")
-        io.check_writable(args.plot)
+        storage.check_writable(args.plot)
     params = parse_set(args.set)
     progress = Progress.for_args(args)
 
@@ -105,7 +105,7 @@ def run(args) -> int:
     finally:
         progress.close()
     if args.plot:
-        from stchaos.plots.fields.phase import phase_diagram_plot
+        from stchaos.plots.phase import phase_diagram_plot
 
         phase_diagram_plot(dia, args.plot, title=args.title or "", params=params)
     d = dia.to_dict()

@@ -13,11 +13,11 @@ def register(sub):
 
 
 def run(args) -> int:
-    import stchaos.storage.files as io
+    from stchaos import storage
     import stchaos.plots.fields as plots
 
-    io.check_writable(args.output)
-    data = io.read_simulation(args.file)
+    storage.check_writable(args.output)
+    data = storage.read_simulation(args.file)
     title = str(data["attrs"].get("scene", "")) or str(data["attrs"].get("system", ""))
     if args.kind == "kymograph":
         plots.kymograph(data, args.output, title=title)

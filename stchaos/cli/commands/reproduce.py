@@ -2,8 +2,7 @@
 
 import json
 
-from stchaos.cli.common import Progress, finite_float, parse_set
-from stchaos.cli.commands.subsystems import _sizes
+from stchaos.cli.common import Progress, finite_float, parse_set, subsystem_sizes
 
 
 def register(sub):
@@ -17,7 +16,7 @@ def register(sub):
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
     p.add_argument("--t-total", type=finite_float, default=600.0, metavar="T", help="simulated time (default 600)")
     p.add_argument("--t-skip", type=finite_float, default=200.0, metavar="T", help="transient left out (default 200)")
-    p.add_argument("--sizes", type=_sizes, default=[1, 2, 4, 8, 16], metavar="S1,S2,...")
+    p.add_argument("--sizes", type=subsystem_sizes, default=[1, 2, 4, 8, 16], metavar="S1,S2,...")
     p.add_argument("--placements", type=int, default=2, metavar="P")
     p.add_argument("--field", default="rho", help="field for the data-based spectra (default rho)")
     p.add_argument("--window-time", type=finite_float, default=100.0, metavar="T",
@@ -29,6 +28,16 @@ def register(sub):
     p.set_defaults(func=run)
 
 
+def figures() -> dict:
+    """The picture functions :func:`stchaos.elastomer.reproduce.reproduce` draws with, by its names for them."""
+    from stchaos.plots.fields import kymograph
+    from stchaos.plots.spectrum import plot_spectrum
+    from stchaos.plots.subsystems import plot_rescaled, plot_subsystems
+
+    return {"kymograph": kymograph, "subsystems": plot_subsystems, "rescaled": plot_rescaled,
+            "spectrum": plot_spectrum}
+
+
 def run(args) -> int:
     from stchaos.elastomer.reproduce import reproduce
 
@@ -37,7 +46,7 @@ def run(args) -> int:
         summary = reproduce(args.scene, args.output, parse_set(args.set), t_total=args.t_total,
                             t_skip=args.t_skip, sizes=args.sizes, placements=args.placements, field=args.field,
                             window_time=args.window_time, spectrum_exponents=args.exponents,
-                            spectrum_time=args.spectrum_time, progress=progress)
+                            spectrum_time=args.spectrum_time, progress=progress, figures=figures())
     finally:
         progress.close()
     if args.json:

@@ -34,11 +34,12 @@ def register(sub):
 
 
 def run(args) -> int:
-    import stchaos.storage.files as io
-    from stchaos.run.size_scaling import plot_scaling, size_scaling
+    from stchaos import storage
+    from stchaos.plots.scaling import plot_scaling
+    from stchaos.run.size_scaling import size_scaling
 
     if args.plot:
-        io.check_writable(args.plot)
+        storage.check_writable(args.plot)
     progress = Progress.for_args(args)
     try:
         res = size_scaling(args.target, parse_set(args.set), lengths=args.lengths, exponents=args.exponents,

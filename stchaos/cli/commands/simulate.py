@@ -28,7 +28,7 @@ def register(sub):
 
 
 def run(args) -> int:
-    import stchaos.storage.files as io
+    from stchaos import storage
     from stchaos.errors import InputError
     from stchaos.run.simulate import resume_simulation, simulate
 
@@ -46,7 +46,7 @@ def run(args) -> int:
             sim = simulate(args.scene, parse_set(args.set), t_total=args.t_total, save_every=args.save_every,
                            dt=args.dt, scheme=args.scheme, seed=args.seed, out=args.out,
                            checkpoint_every=args.checkpoint_every, progress=progress,
-                           initial_state=io.last_state(args.initial) if args.initial else None)
+                           initial_state=storage.last_state(args.initial) if args.initial else None)
     finally:
         progress.close()
     fields = sim.fields()

@@ -50,7 +50,7 @@ def print_spectrum(res) -> None:
 
 def run(args) -> int:
     import stchaos.run.spectrum as api
-    import stchaos.storage.files as io
+    from stchaos import storage
     from stchaos.errors import InputError
 
     if args.resume:
@@ -60,7 +60,7 @@ def run(args) -> int:
     elif not args.system:
         raise InputError("give a SYSTEM (or scene), or --resume FILE.h5")
     if args.out:
-        io.check_writable(args.out)
+        storage.check_writable(args.out)
     progress = Progress.for_args(args)
     try:
         if args.resume:
@@ -71,21 +71,21 @@ def run(args) -> int:
                 t_transient=args.t_transient, t_align=args.t_align, t_total=args.t_total,
                 qr_every=args.qr_every, seed=args.seed, tol=args.tol, scheme=args.scheme,
                 progress=progress,
-                initial_state=io.last_state(args.initial) if args.initial else None,
+                initial_state=storage.last_state(args.initial) if args.initial else None,
                 checkpoint_path=args.out, checkpoint_every=args.checkpoint_every,
             )
     except IntegrationError as err:
         progress.close()
         partial = getattr(err, "partial", None)
         if args.out and partial is not None:
-            io.write_spectrum(args.out, partial)
+            storage.write_spectrum(args.out, partial)
             raise IntegrationError(
                 f"{err}; the {partial.lyapunov.n_intervals} intervals computed before are in {args.out}",
                 err.time, err.completed) from None
         raise
     progress.close()
     if args.out:
-        io.write_spectrum(args.out, res)
+        storage.write_spectrum(args.out, res)
     warn_unresolved(res)
     if args.json:
         print(json.dumps(res.to_dict()))

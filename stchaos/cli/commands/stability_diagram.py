@@ -46,7 +46,7 @@ def run(args) -> int:
 
     if len(args.vary) != 2:
         raise InputError(f"give --vary exactly twice (two parameters), got {len(args.vary)}")
-    from stchaos.run.bifurcation import parse_range
+    from stchaos.cli.parsing import parse_range
 
     (xn, xv), (yn, yv) = (parse_range(v) for v in args.vary)
     if args.q <= 0:
@@ -54,11 +54,11 @@ def run(args) -> int:
     if args.angle_threshold <= 0:
         raise InputError(f"--angle-threshold must be positive, got {args.angle_threshold:g}")
     if args.plot is not None:
-        import stchaos.storage.files as io
+        from stchaos import storage
 
         if not args.plot.lower().endswith(".png"):
             raise InputError(f"--plot writes a PNG; give a FILE.png, got {args.plot!r}")
-        io.check_writable(args.plot)
+        storage.check_writable(args.plot)
     overrides = parse_set(args.set)
     for name in (xn, yn):
         if name in overrides:
@@ -66,7 +66,7 @@ def run(args) -> int:
     name, values = ls.scene_values(args.scene, overrides)
     dia = ls.stability_diagram(values, xn, xv, yn, yv, args.q, scene=name, angle_threshold=args.angle_threshold)
     if args.plot:
-        from stchaos.plots.fields.stability import stability_diagram_plot
+        from stchaos.plots.stability import stability_diagram_plot
 
         stability_diagram_plot(dia, args.plot)
     if args.json:

@@ -6,20 +6,7 @@ import json
 import time
 
 from stchaos.errors import InputError
-from stchaos.cli.common import finite_float
-from stchaos.cli.commands.estimate import _clean
-
-
-def _sizes(text):
-    import argparse
-
-    try:
-        sizes = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"takes comma-separated integers, got {text!r}") from None
-    if not sizes or min(sizes) < 1:
-        raise argparse.ArgumentTypeError(f"sizes must be positive integers, got {text!r}")
-    return sizes
+from stchaos.cli.common import finite_float, json_safe, subsystem_sizes
 
 
 def register(sub):
@@ -33,7 +20,7 @@ def register(sub):
                                 "tangent dynamics truncated to each window)")
     p.add_argument("--field", default="rho", help="field of a simulation file (default rho)")
     p.add_argument("--dataset", metavar="PATH", help="any (time, space) dataset (overrides --field)")
-    p.add_argument("--sizes", type=_sizes, default=[1, 2, 4, 8, 16], metavar="S1,S2,...",
+    p.add_argument("--sizes", type=subsystem_sizes, default=[1, 2, 4, 8, 16], metavar="S1,S2,...",
                    help="window sizes in sites (default 1,2,4,8,16)")
     p.add_argument("--placements", type=int, default=4, metavar="P", help="windows per size (default 4)")
     p.add_argument("--dt", type=finite_float, help="time between rows (default: save_every or the spacing of t)")
@@ -65,7 +52,7 @@ def _fit(f):
 def to_dict(res, series, wall: float, skip: int = 0) -> dict:
     """The JSON contract of ``stchaos subsystems --json``."""
     units = "per sample" if series.dt is None else "per time unit"
-    return _clean({
+    return json_safe({
         "sizes": res.sizes,
         "placements": [p.tolist() for p in res.placements],
         "spectra": [s.tolist() for s in res.spectra],
@@ -80,34 +67,6 @@ def to_dict(res, series, wall: float, skip: int = 0) -> dict:
         "n_points": int(res.parameters["n_times"]),
         "wall_s": wall,
     })
-
-
-def plot(d: dict, path) -> None:
-    """Two panels against s: positive exponents and the largest exponent, with the fitted lines."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    s = np.asarray(d["sizes"], dtype=float)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
-    for ax, key, label in ((axes[0], "n_positive", "positive exponents"),
-                           (axes[1], "max_exponent", f"largest exponent ({d['units']})")):
-        mean = np.asarray(d[key]["mean"], dtype=float)
-        spread = np.asarray(d[key]["spread"], dtype=float)
-        ax.errorbar(s, mean, yerr=spread, fmt="o", capsize=3, label="mean ± spread over placements")
-        fit = d["fits"][key]
-        if fit is not None:
-            xs = np.linspace(0, s.max() * 1.05, 50)
-            ax.plot(xs, fit["slope"] * xs + fit["intercept"], "-",
-                    label=f"slope {fit['slope']:.3g}, r² {fit['r2']:.3f}")
-        ax.set_xlabel("subsystem size s (sites)")
-        ax.set_ylabel(label)
-        ax.legend(fontsize=8)
-    fig.suptitle(f"subsystem spectra: {d['parameters_used']['source']}", fontsize=9)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def print_table(d: dict, header: str | None = None) -> None:
@@ -129,7 +88,7 @@ def run(args) -> int:
     from analysis.subsystems import subsystem_spectra
     from analysis.validation import DataError
 
-    from stchaos.storage.files import check_writable
+    from stchaos.storage import check_writable
     from stchaos.storage.series import read_field
 
     for path in (args.plot, args.rescaled_plot):
@@ -151,7 +110,9 @@ def run(args) -> int:
         raise InputError(str(err)) from None
     d = to_dict(res, series, time.perf_counter() - t0, args.skip)
     if args.plot:
-        plot(d, args.plot)
+        from stchaos.plots.subsystems import plot_subsystems
+
+        plot_subsystems(d, args.plot)
     if args.json:
         print(json.dumps(d))
     else:
@@ -167,8 +128,9 @@ def _is_model(name: str) -> bool:
 
 
 def _run_tangent(args) -> int:
-    import stchaos.storage.files as io
-    from stchaos.run.subsystems_tangent import plot_rescaled, tangent_subsystems
+    from stchaos import storage
+    from stchaos.plots.subsystems import plot_rescaled, plot_subsystems
+    from stchaos.run.subsystems_tangent import tangent_subsystems
     from stchaos.cli.common import Progress, parse_set
 
     progress = Progress.for_args(args)
@@ -177,15 +139,15 @@ def _run_tangent(args) -> int:
                                exponents=args.exponents, dt=args.dt, t_total=args.t_total,
                                t_transient=args.t_transient, t_align=args.t_align, seed=args.seed,
                                progress=progress,
-                               initial_state=io.last_state(args.initial) if args.initial else None)
+                               initial_state=storage.last_state(args.initial) if args.initial else None)
     finally:
         progress.close()
     if args.plot:
-        plot(d, args.plot)
+        plot_subsystems(d, args.plot)
     if args.rescaled_plot:
         plot_rescaled(d, args.rescaled_plot)
     if args.json:
-        print(json.dumps(_clean(d)))
+        print(json.dumps(json_safe(d)))
         return 0
     print_table(d, f"tangent subsystem spectra of {d['parameters_used']['source']}: "
                    f"{d['parameters_used']['n_sites']} sites, {args.placements} placements, {d['wall_s']:.1f} s")

@@ -12,6 +12,7 @@ import sys
 
 from stchaos.cli.common import Progress, add_grid_arguments, finite_float, fmt, parse_set
 
+#: what --measure chooses from (stchaos.run.measures.MEASURES; importing it here would slow --help)
 MEASURES = ("spectrum", "simulate")
 
 
@@ -44,13 +45,13 @@ def register(sub):
 
 def _numerics(args) -> dict:
     from stchaos.errors import InputError
-    from stchaos.run.sweep import NUMERICS_OF
+    from stchaos.run.measures import MEASURES as BUILT_IN
 
     given = {"exponents": args.exponents, "dt": args.dt, "scheme": args.scheme, "t_transient": args.t_transient,
              "t_align": args.t_align, "t_total": args.t_total, "qr_every": args.qr_every, "tol": args.tol,
              "save_every": args.save_every, "seed": args.seed}
     for key, value in given.items():
-        if value is not None and key not in NUMERICS_OF[args.measure]:
+        if value is not None and key not in BUILT_IN[args.measure].options:
             raise InputError(f"--{key.replace('_', '-')} does not apply to --measure {args.measure}")
     return {k: v for k, v in given.items() if v is not None}
 
@@ -69,7 +70,8 @@ def _print_table(d) -> None:
 
 
 def run(args) -> int:
-    from stchaos.run.sweep import parse_varies, sweep
+    from stchaos.cli.parsing import parse_varies
+    from stchaos.run.sweep import sweep
 
     vary = parse_varies(args.vary)
     numerics = _numerics(args)

@@ -19,16 +19,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from stchaos.errors import InputError
+from stchaos.models.numerics import NUMERICS, parse_numeric
 from stchaos.models.systems import SYSTEMS, System
 
 HERE = Path(__file__).resolve().parent
-
-#: numerics entries a scene may set, with their types
-NUMERICS = {
-    "scheme": str, "dt": float, "t_transient": float, "t_align": float, "t_total": float,
-    "qr_time": float, "qr_every": int, "exponents": int, "save_every": float, "seed": int,
-}
-
 
 @dataclass
 class Scene:
@@ -61,19 +55,6 @@ def _read(name: str) -> tuple[dict, str]:
         raise InputError(f"scene file {path} is not valid TOML: {err}") from None
 
 
-def _numeric(name, value):
-    kind = NUMERICS[name]
-    try:
-        if kind is int:
-            as_float = float(value)
-            if not as_float.is_integer():
-                raise ValueError
-            return int(as_float)
-        return kind(value)
-    except (TypeError, ValueError):
-        raise InputError(f"numerics entry {name} must be {kind.__name__}, got {value!r}") from None
-
-
 def load_scene(name: str, overrides: dict | None = None) -> Scene:
     """Load a named scene or a TOML path, with ``overrides`` of parameters or numerics."""
     data, source = _read(name)
@@ -100,7 +81,7 @@ def load_scene(name: str, overrides: dict | None = None) -> Scene:
                 f"unknown entry '{key}' for scene {Path(name).stem}: not a parameter of {system_name} "
                 f"({', '.join(sorted(known_params))}) nor a numerics entry ({', '.join(NUMERICS)})"
             )
-    numerics = {k: _numeric(k, v) for k, v in numerics.items()}
+    numerics = {k: parse_numeric(k, v) for k, v in numerics.items()}
     return Scene(
         name=Path(name).stem, description=str(data.get("description", "")),
         system=spec.build(params), numerics=numerics, source=source,

@@ -7,15 +7,19 @@ its right-hand side and Jacobian (for the tests), and one :class:`SystemSpec`.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
+from analysis.resolution import grid_tail_fraction
+from solvers.schemes import available_schemes
 from solvers.system import Kernels
 
 from stchaos.errors import InputError
+from stchaos.models.numerics import Numerics
 
 
 @dataclass(frozen=True)
@@ -79,22 +83,6 @@ def _parse_bool(name, value) -> bool:
 
 
 @dataclass(frozen=True)
-class Numerics:
-    """Default numerics of a system (each can be overridden per run).
-
-    ``exponents=None`` means the whole tangent space.
-    """
-
-    scheme: str
-    dt: float
-    t_transient: float
-    t_align: float
-    t_total: float
-    qr_time: float
-    exponents: int | None = None
-
-
-@dataclass(frozen=True)
 class SystemSpec:
     """A built-in system: name, parameters and how to build its kernels."""
 
@@ -107,14 +95,28 @@ class SystemSpec:
     initial_state: Callable[[dict, np.random.Generator], np.ndarray]
     rhs_reference: Callable[[np.ndarray, dict], np.ndarray]
     jacobian_reference: Callable[[np.ndarray, dict], np.ndarray]
-    schemes: tuple[str, ...] = ("rk4",)
     references: str = ""
     #: the state is fields on a 1-D grid of a PDE (n cells each), whose resolution can be checked
-    #: (:mod:`analysis.resolution`); False for ODEs, maps and lattices of coupled sites
+    #: (:mod:`analysis.resolution`); False for ODEs, maps and lattices of coupled sites. A grid system has
+    #: the parameters ``length`` (of the domain) and ``n`` (cells per field), and optionally ``bc``
+    #: ("periodic" or "no-flux"; periodic without it)
     grid_fields: bool = False
+    #: names of the fields, in state order (the state is the fields one after another); one field may be
+    #: left unnamed (it is then ``u``), several must be named
+    field_names: tuple[str, ...] = ()
+    #: names of the state variables of a small system (``x, y, z``); ``y0, y1, ...`` without them
+    state_names: tuple[str, ...] = ()
+    #: ``stable_step(values, y) -> dt``: a step the explicit scheme could take at state ``y``, estimated
+    #: from the model's fastest local rates (None: the model gives no estimate)
+    stable_step: Callable[[dict, np.ndarray], float] | None = None
 
     def defaults(self) -> dict:
         return {p.name: p.default for p in self.params}
+
+    @functools.cached_property
+    def schemes(self) -> tuple[str, ...]:
+        """The schemes that integrate the system at its default parameters (its kernels imply them)."""
+        return self.build().schemes
 
     def build(self, overrides: dict | None = None) -> "System":
         """Validate ``overrides`` against the parameters and build the system."""
@@ -126,7 +128,11 @@ class SystemSpec:
                     f"unknown parameter '{name}' for {self.name}; known: {', '.join(known)}"
                 )
             values[name] = known[name].parse(value)
-        return System(self, values, self.make_kernels(values))
+        system = System(self, values, self.make_kernels(values))
+        n_fields = system.kernels.n_fields
+        if n_fields > 1 and len(self.field_names) != n_fields:
+            raise ValueError(f"system {self.name} has {n_fields} fields: its spec must name them (field_names)")
+        return system
 
 
 @dataclass
@@ -153,3 +159,46 @@ class System:
 
     def jacobian_reference(self, y):
         return self.spec.jacobian_reference(np.asarray(y, dtype=float), self.values)
+
+    @property
+    def schemes(self) -> tuple[str, ...]:
+        """The schemes that can integrate this system (its kernels imply them), the natural one first."""
+        return available_schemes(self.kernels)
+
+    @property
+    def field_names(self) -> tuple[str, ...]:
+        """Names of the fields the state holds one after another (a single unnamed field is ``u``)."""
+        return self.spec.field_names or ("u",)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state variables (``y0, y1, ...`` where the spec names none)."""
+        names = self.spec.state_names
+        return tuple(names) if len(names) == self.dim else tuple(f"y{i}" for i in range(self.dim))
+
+    @property
+    def boundary(self) -> str:
+        """Boundary condition of a grid system ("periodic" unless its ``bc`` parameter says otherwise)."""
+        return str(self.values.get("bc", "periodic"))
+
+    def cell_centres(self) -> np.ndarray:
+        """Coordinates of the cells of one field (grid systems; sites 0.5, 1.5, ... otherwise)."""
+        n = self.dim // self.kernels.n_fields
+        length = self.values.get("length", n) if self.spec.grid_fields else n
+        return (np.arange(n) + 0.5) * length / n
+
+    def fields(self, state) -> dict[str, np.ndarray]:
+        """The state as field name -> values on the grid."""
+        blocks = np.asarray(state, dtype=float).reshape(self.kernels.n_fields, -1)
+        return dict(zip(self.field_names, blocks))
+
+    def resolution(self, state) -> dict[str, float]:
+        """Field name -> share of its variance in the upper half of the grid's wavenumbers
+        (:func:`analysis.resolution.grid_tail_fraction`); empty for a system without grid fields."""
+        if not self.spec.grid_fields:
+            return {}
+        return {name: grid_tail_fraction(values, self.boundary) for name, values in self.fields(state).items()}
+
+    def stable_step(self, y) -> float | None:
+        """A step size the explicit scheme could take at ``y`` (the model's estimate), or None."""
+        return None if self.spec.stable_step is None else float(self.spec.stable_step(self.values, np.asarray(y)))

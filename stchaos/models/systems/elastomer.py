@@ -781,7 +781,7 @@ def _kernels(v):
         raise InputError(f"elastomer needs n >= {wmin} at order {v['order']}")
     flags = tuple(bool(v[e]) for e in EFFECTS)
     kern = make_kernels(BOUNDARY_CONDITIONS[v["bc"]], *flags)
-    return Kernels("flow", 2 * v["n"], params=parameter_vector(v), n_fields_override=2, **kern)
+    return Kernels("flow", 2 * v["n"], params=parameter_vector(v), n_fields=2, **kern)
 
 
 # ---------------------------------------------------------------------------
@@ -892,6 +892,27 @@ def _initial(v, rng):
     return y
 
 
+def stable_step(v: dict, y: np.ndarray) -> float:
+    """A step size RK4 could take at state ``y``: 2.5 over the fastest local rate.
+
+    The rates: the local unbinding rate ``k exp(alpha eps)`` (its largest value
+    on the grid), the diffusive rate ``4 D / dx^2`` and, without viscosity, the
+    elastic rate ``4 |B| / dx^2``; 1 at the least.
+    """
+    n = v["n"]
+    dx = v["length"] / n
+    rates = [1.0]
+    eps = y[:n][np.isfinite(y[:n])]
+    if v["turnover"] and eps.size:
+        rates.append(v["k"] * math.exp(min(700.0, v["alpha"] * float(eps.max() if v["alpha"] > 0 else eps.min())))
+                     if v["strain_unbinding"] else v["k"])
+    if v["diffusion"]:
+        rates.append(4.0 * v["D"] / dx**2)
+    if not v["viscosity"]:
+        rates.append(4.0 * abs(v["B"]) / dx**2)
+    return 2.5 / max(rates)
+
+
 SPEC = SystemSpec(
     name="elastomer",
     grid_fields=True,
@@ -920,6 +941,7 @@ SPEC = SystemSpec(
     initial_state=_initial,
     rhs_reference=rhs_reference,
     jacobian_reference=jacobian_reference,
-    schemes=("imex", "rk4"),
+    field_names=("eps", "rho"),
+    stable_step=stable_step,
     references="../shared/MODEL.md",
 )

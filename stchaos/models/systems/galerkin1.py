@@ -247,6 +247,7 @@ DEFAULTS = dict(B=5.0, zeta1=12.0, zeta2=0.215, c=0.1, chi0=1.0, chi1=1.0, chi2=
 
 SPEC = SystemSpec(
     name="galerkin1",
+    state_names=STATE_NAMES,
     description="elastomer one-mode Galerkin truncation (eps1, rho1); the paper's Sect. IV",
     kind="flow",
     params=params(**DEFAULTS),

@@ -633,6 +633,7 @@ DEFAULTS = dict(B=5.0, zeta1=12.0, zeta2=0.215, c=0.1, chi0=1.0, chi1=1.0, chi2=
 
 SPEC = SystemSpec(
     name="galerkin2",
+    state_names=STATE_NAMES,
     description="elastomer two-mode Galerkin truncation (eps1, eps2, rho1, rho2); the paper's Appendix A",
     kind="flow",
     params=params(**DEFAULTS),

@@ -67,6 +67,5 @@ SPEC = SystemSpec(
     initial_state=lambda v, rng: np.array([0.1, 0.1]) + 0.01 * rng.standard_normal(2),
     rhs_reference=rhs_reference,
     jacobian_reference=jacobian_reference,
-    schemes=("map",),
     references="Sprott, Common chaotic systems: 0.41922, -1.62319",
 )

@@ -179,6 +179,6 @@ SPEC = SystemSpec(
     initial_state=_initial,
     rhs_reference=rhs_reference,
     jacobian_reference=jacobian_reference,
-    schemes=("etdrk4", "rk4"),
+    field_names=("u",),
     references="Cvitanovic, Davidchack, Siminos 2010: L=22: 0.048, 0, 0, -0.003, -0.189",
 )
