@@ -78,7 +78,7 @@ def build_kernels(values: dict, module=None) -> Kernels:
         return get_system("elastomer", values).kernels
     flags = tuple(bool(values[e]) for e in module.EFFECTS)
     kern = module.make_kernels(module.BOUNDARY_CONDITIONS[values["bc"]], *flags)
-    return Kernels("flow", 2 * values["n"], params=module.parameter_vector(values), n_fields_override=2, **kern)
+    return Kernels("flow", 2 * values["n"], params=module.parameter_vector(values), n_fields=2, **kern)
 
 
 def start_state(n: int) -> np.ndarray:

@@ -40,16 +40,6 @@ class PointTask:
     numerics: dict
 
 
-@dataclass
-class PointTask:
-    """One point: its group name, its varied values, and the overrides and numerics it runs with."""
-
-    group: str
-    values: dict
-    params: dict
-    numerics: dict
-
-
 def canonical_numeric(name, value):
     """A numerics option as its type: integers and strings where :data:`NUMERICS` says so, else a float."""
     kind = NUMERICS.get(name, float)

@@ -152,7 +152,7 @@ def test_blow_up_raises_with_time_and_keeps_partial_result(rng):
 
 
 def test_api_blow_up_names_a_step_that_would_work():
-    with pytest.raises(IntegrationError, match="--dt"):
+    with pytest.raises(IntegrationError, match=r"smaller step would do, e\.g\. dt=0\.05"):
         api.lyapunov_spectrum("lorenz63", dt=0.2, t_total=100.0)
 
 

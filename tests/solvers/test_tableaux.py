@@ -102,3 +102,57 @@ def test_tableau_rejects_inconsistent_data():
         Tableau("bad", 1, A=((0, 0),), b=(0.5, 0.5), c=(0, 0))
     with pytest.raises(ValueError, match="not explicit"):
         ImexTableau("bad", 1, explicit=ARS222.implicit, implicit=ARS222.implicit)
+
+
+def test_imex_stages_assume_the_ars_structure():
+    from solvers.schemes.imex import _ars_coefficients
+
+    euler = ImexTableau(  # IMEX(1,1,1): forward-backward Euler, two stages
+        "euler", 1,
+        explicit=Tableau("fe", 1, A=((0, 0), (1, 0)), b=(1, 0), c=(0, 1)),
+        implicit=Tableau("be", 1, A=((0, 0), (0, 1)), b=(0, 1), c=(0, 1)),
+    )
+    with pytest.raises(ValueError, match="structure"):
+        _ars_coefficients(euler)
+    assert _ars_coefficients(ARS222) == (GAMMA, tableaux.DELTA, 1 - tableaux.DELTA, 1 - GAMMA, GAMMA)
+
+
+def _imex_by_the_book(pair, kern, y, h, steps):
+    """Any diagonally implicit IMEX pair straight from its tableaux: Y_s solves
+    Y_s - h a~_ss F_I(Y_s) = y + h sum_{j<s} (a_sj F_E(Y_j) + a~_sj F_I(Y_j)); y' = y + h sum_s (b_s F_E + b~_s F_I)."""
+    (AE, bE, _), (AI, bI, _) = pair.explicit.arrays, pair.implicit.arrays
+    p = kern.params
+
+    def F(f, Y):
+        out = np.empty_like(Y)
+        f(Y, p, out)
+        return out
+
+    for _ in range(steps):
+        FE, FI = [], []
+        for s in range(pair.explicit.stages):
+            r = y + h * sum(AE[s, j] * FE[j] + AI[s, j] * FI[j] for j in range(s))
+            Y = np.empty_like(y)
+            if AI[s, s] == 0:
+                Y[:] = r
+            else:
+                kern.implicit_solve(r, p, h * AI[s, s], Y)
+            FE.append(F(kern.explicit, Y))
+            FI.append(F(kern.implicit, Y))
+        y = y + h * sum(bE[s] * FE[s] + bI[s] * FI[s] for s in range(pair.explicit.stages))
+    return y
+
+
+def test_imex_step_is_the_pair_applied_by_the_book():
+    """The compiled IMEX stages (written for the ARS structure) against the generic tableau formula."""
+    from solvers.schemes import make_stepper
+    from stchaos.models.systems import get_system
+
+    system = get_system("elastomer", {"n": 16})
+    y0 = system.initial_state(np.random.default_rng(2))
+    stepper = make_stepper("imex", system.kernels, 1e-2)
+    stepper.advance(y0, 20)
+    y = y0.copy()
+    stepper.advance(y, 5)
+    ref = _imex_by_the_book(ARS222, system.kernels, y0, 1e-2, 5)
+    np.testing.assert_allclose(y, ref, rtol=1e-11, atol=1e-11 * np.abs(ref).max())
