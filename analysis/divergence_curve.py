@@ -16,7 +16,34 @@ lives here:
   automatic horizon (doubled until the curve saturates);
 - :func:`fit_curve`: the linear region (:func:`analysis.line_fits.linear_region`),
   the fitted line and the error bar from per-batch slopes;
-- :func:`largest_exponent`: the :class:`LargestExponentResult` of a curve.
+- :func:`largest_exponent`: the :class:`LargestExponentResult` of a curve;
+- :func:`add_embedding_systematic`: the spread over neighbouring embeddings.
+
+The stated uncertainty includes the choices (Kantz & Schreiber 2004,
+Sect. 5.3: "the exponent is only as good as the scaling region"):
+
+- statistical: the spread of the slopes of :data:`N_BATCHES` curves, each
+  from a contiguous block of reference points, over the same region;
+- systematic, fit region: the RMS deviation from the exponent of the slopes
+  over the region's first half, middle half and last half (a curve that is
+  a straight line gives the same slope on each; a curved one does not);
+- systematic, embedding: the RMS deviation from the exponent of the
+  estimates at the neighbouring embeddings :func:`neighbouring_embeddings`
+  (``dim + 1``; twice and half the delay), with the same Theiler window and
+  horizon, each with its own fit region (or the same given one);
+- systematic, the estimator's own choices (Kantz: the radius, half and
+  twice it): the RMS deviation likewise (:func:`add_systematic`);
+- ``uncertainty``: the root sum of squares of all parts (independent
+  sources); ``interval``: ``exponent +- 2 uncertainty`` (about 95 %, the
+  rule :func:`analysis.spectrum_measures.count_positive` uses).
+
+A fit whose line explains less than :data:`R2_MIN` of the curve's variance
+in its region is flagged in :attr:`LargestExponentResult.warnings`, also
+when the region was given.
+
+The series is standardised first (:func:`analysis.validation.standardised`,
+one factor for all channels), so any units give the same exponent; the
+curve and the levels are reported in the units of the series.
 
 References
 ----------
@@ -33,7 +60,9 @@ import numpy as np
 
 from analysis.embedding import Embedding, embed, mean_period
 from analysis.line_fits import LinearFit, linear_fit, linear_region
-from analysis.validation import DataError, as_multivariate, check_int, check_positive
+from analysis.spectrum_measures import POSITIVE_Z
+from analysis.validation import (DataError, EstimatorFailure, as_multivariate, check_int, check_positive,
+                                 standardised)
 
 #: Number of contiguous batches of reference points for the error bar.
 N_BATCHES = 10
@@ -45,6 +74,8 @@ SATURATION_FRACTION = 0.1
 PILOT_REFERENCES = 2000
 #: Values (pairs x steps x coordinates) handled per block of pairs (bounds memory to ~100 MB).
 PAIR_BLOCK_VALUES = 1 << 22
+#: A fit region whose line has r^2 below this is flagged as a poor linear region.
+R2_MIN = 0.9
 
 
 @dataclass
@@ -59,9 +90,21 @@ class LargestExponentResult:
         Slope of the curve in :attr:`fit_region`, per time unit (per sample
         when ``dt = 1``).
     uncertainty : float
-        Standard error of :attr:`exponent`: the spread of the slopes of
-        :attr:`n_batches` curves, each from a contiguous block of reference
-        points, fitted over the same region.
+        Standard uncertainty of :attr:`exponent`: the root sum of squares of
+        :attr:`uncertainty_statistical` and :attr:`uncertainty_systematic`.
+    uncertainty_statistical : float
+        The spread of the slopes of :attr:`n_batches` curves, each from a
+        contiguous block of reference points, fitted over the same region.
+    uncertainty_systematic : float
+        Root sum of squares of the fit-region and embedding parts (see
+        :attr:`systematic`).
+    systematic : dict
+        ``fit_region``: the alternative regions, their exponents and the RMS
+        deviation; ``embedding``: the neighbouring embeddings, their
+        exponents (or why they failed) and the RMS deviation.
+    warnings : list of str
+        One-line warnings (a poor linear region, a curve that did not
+        saturate, neighbouring embeddings that failed).
     steps : ndarray of int
         ``k = 0 .. horizon - 1``.
     curve : ndarray
@@ -104,11 +147,20 @@ class LargestExponentResult:
     n_points: int
     parameters: dict = field(repr=False)
     n_batches: int = N_BATCHES
+    uncertainty_statistical: float = float("nan")
+    uncertainty_systematic: float = 0.0
+    systematic: dict = field(default_factory=dict, repr=False)
+    warnings: list = field(default_factory=list)
 
     @property
     def times(self) -> np.ndarray:
         """:attr:`steps` times ``dt``."""
         return self.steps * self.dt
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """``exponent -+ 2 uncertainty`` (about 95 %)."""
+        return (self.exponent - POSITIVE_Z * self.uncertainty, self.exponent + POSITIVE_Z * self.uncertainty)
 
 
 @dataclass
@@ -127,6 +179,10 @@ class CurveSetup:
     horizon : int
         The given horizon, or the first one tried (:data:`HORIZON_START`).
     horizon_given : bool
+    scale : float
+        The standardised :attr:`series` times ``scale`` (plus the means) is
+        the data: distances in the units of the data are ``scale`` times
+        those of the vectors.
     """
 
     series: np.ndarray = field(repr=False)
@@ -137,6 +193,7 @@ class CurveSetup:
     n_batches: int
     horizon: int
     horizon_given: bool
+    scale: float = 1.0
 
     @property
     def vectors(self) -> np.ndarray:
@@ -168,8 +225,10 @@ def prepare(x, dim, delay, theiler, dt, horizon, n_batches, *, dim_method="fnn",
     Returns
     -------
     CurveSetup
+        Its series standardised (one factor for all channels, which keeps
+        the Euclidean metric).
     """
-    arr = as_multivariate(x)
+    arr, scale = standardised(as_multivariate(x), per_channel=False)
     dt = 1.0 if dt is None else check_positive(dt, "dt")
     if theiler is None:
         w = max(mean_period(arr[:, c]) for c in range(arr.shape[1]))
@@ -184,7 +243,7 @@ def prepare(x, dim, delay, theiler, dt, horizon, n_batches, *, dim_method="fnn",
     given = horizon is not None
     h = check_int(horizon, "horizon", 4) if given else HORIZON_START
     return CurveSetup(series=arr, dt=dt, embedding=emb, theiler=w, theiler_choice=theiler_choice,
-                      n_batches=n_batches, horizon=h, horizon_given=given)
+                      n_batches=n_batches, horizon=h, horizon_given=given, scale=float(scale[0]))
 
 
 def followed_length(dim: int, delay: int, theiler: int, horizon: int) -> int:
@@ -327,8 +386,9 @@ def fit_curve(steps, sums, counts, fit_region, dt, *, rel_tol, min_rise):
     Raises
     ------
     DataError
-        Fewer than 4 steps with pairs, an impossible ``fit_region``, or no
-        linear region.
+        Fewer than 4 steps with pairs, or an impossible ``fit_region``.
+    EstimatorFailure
+        (a ``DataError``) if the curve has no linear region.
     """
     total_counts = counts.sum(axis=0)
     valid = total_counts > 0
@@ -337,7 +397,10 @@ def fit_curve(steps, sums, counts, fit_region, dt, *, rel_tol, min_rise):
         raise DataError("fewer than 4 steps of the divergence curve have pairs; use a longer series")
     curve = sums[:, :h].sum(axis=0) / total_counts[:h]
     if fit_region is None:
-        start, stop = linear_region(curve, rel_tol=rel_tol, min_rise=min_rise)
+        try:
+            start, stop = linear_region(curve, rel_tol=rel_tol, min_rise=min_rise)
+        except DataError as err:
+            raise EstimatorFailure(str(err)) from None
         choice = (f"automatic: longest straight stretch (RMS residual <= {rel_tol:g} of the rise, "
                   f"rising >= {min_rise:g} of it)")
     else:
@@ -394,6 +457,17 @@ def largest_exponent(method: str, setup: CurveSetup, sums, counts, plateau: floa
     curve, n_pairs, region, fit, choice, unc = fit_curve(steps, sums, counts, fit_region, setup.dt,
                                                          rel_tol=rel_tol, min_rise=min_rise)
     emb, w, dt = setup.embedding, setup.theiler, setup.dt
+    log_scale = math.log(setup.scale)  # distances in the units of the data
+    curve = curve + log_scale
+    plateau = plateau + log_scale
+    region_part = region_systematic(curve, region, fit.slope, dt)
+    warnings = []
+    if fit.r2 < R2_MIN:
+        warnings.append(f"the fit region {region[0]}:{region[1]} is a poor line (r^2 = {fit.r2:.3g} < {R2_MIN:g}): "
+                        "the curve has no linear region there and its slope is not an exponent")
+    if not is_saturated(curve, plateau):
+        warnings.append("the divergence curve did not saturate within the horizon "
+                        f"(horizon={curve.size}); a longer horizon may find another linear region")
     params = {
         **emb.describe(),
         "theiler": w, "theiler_choice": setup.theiler_choice,
@@ -404,10 +478,111 @@ def largest_exponent(method: str, setup: CurveSetup, sums, counts, plateau: floa
         "fit_region": list(region), "fit_region_choice": choice,
         "dt": dt, "n_batches": setup.n_batches, "norm": "euclidean", "plateau_level": plateau,
     }
+    if neighbour_parameters and "eps" in neighbour_parameters:
+        params["eps"] = neighbour_parameters["eps"] * setup.scale  # in the units of the data
+    u_sys = region_part["rms_deviation"]
     return LargestExponentResult(
-        method=method, exponent=fit.slope / dt, uncertainty=unc, steps=steps[: curve.size],
+        method=method, exponent=fit.slope / dt, uncertainty=math.hypot(unc, u_sys), steps=steps[: curve.size],
         curve=curve, n_pairs=n_pairs, fit_region=region, fit=fit, region_choice=choice,
         saturated=is_saturated(curve, plateau), dt=dt, embedding=emb, theiler=w,
         theiler_choice=setup.theiler_choice, n_points=int(setup.series.shape[0]), parameters=params,
-        n_batches=setup.n_batches,
+        n_batches=setup.n_batches, uncertainty_statistical=unc, uncertainty_systematic=u_sys,
+        systematic={"fit_region": region_part}, warnings=warnings,
     )
+
+
+def region_systematic(curve: np.ndarray, region, slope: float, dt: float) -> dict:
+    """The fit region's part of the systematic uncertainty: slopes over its halves and its middle half.
+
+    A divergence curve that is straight over ``[start, stop)`` has the same
+    slope on ``[start, start + L/2)``, ``[start + L/4, start + 3L/4)`` and
+    ``[stop - L/2, stop)`` (``L = stop - start``); the RMS deviation of
+    these slopes from the fitted one measures how much the exponent
+    depends on where the region starts and stops. Regions of fewer than 4
+    steps have no sub-regions (deviation 0).
+
+    Returns
+    -------
+    dict
+        ``regions`` (``[start, stop]`` each), ``exponents`` (per time unit),
+        ``rms_deviation`` (per time unit).
+    """
+    start, stop = region
+    length = stop - start
+    if length < 4:
+        return {"regions": [], "exponents": [], "rms_deviation": 0.0}
+    half = length // 2
+    subs = [(start, start + half), (start + length // 4, start + length // 4 + half), (stop - half, stop)]
+    k = np.arange(curve.size, dtype=float)
+    slopes = [linear_fit(k[a:b], curve[a:b]).slope for a, b in subs]
+    dev = math.sqrt(float(np.mean((np.array(slopes) - slope) ** 2))) / dt
+    return {"regions": [list(r) for r in subs], "exponents": [v / dt for v in slopes], "rms_deviation": dev}
+
+
+def neighbouring_embeddings(dim: int, delay: int) -> list[tuple[int, int]]:
+    """The embeddings next to ``(dim, delay)`` that are embeddings too.
+
+    ``dim + 1`` at the same delay (an embedding stays one in more
+    dimensions; ``dim - 1`` may not be one); with ``dim >= 2`` also twice
+    the delay and, for ``delay >= 2``, half of it (the delay is a choice
+    within a factor of about 2 of its criterion: Kantz & Schreiber 2004,
+    Sect. 3.3). With ``dim = 1`` the delay does not enter.
+    """
+    out = [(dim + 1, delay)]
+    if dim >= 2:
+        out.append((dim, 2 * delay))
+        if delay >= 2:
+            out.append((dim, delay // 2))
+    return out
+
+
+def add_systematic(result: LargestExponentResult, part: str, choices: list[dict], rerun) -> LargestExponentResult:
+    """Add the spread of the estimates at alternative ``choices`` to ``result``'s systematic uncertainty (in place).
+
+    Parameters
+    ----------
+    result : LargestExponentResult
+    part : str
+        The name of the choice (``"embedding"``, ``"eps"``): the key in
+        :attr:`LargestExponentResult.systematic`.
+    choices : list of dict
+        Keyword arguments of each alternative (e.g. ``{"dim": 3, "delay": 1}``).
+    rerun : callable
+        ``rerun(**choice)`` returns the estimate with that choice (same
+        series, Theiler window, horizon and region rule, every other choice
+        as in ``result``), or raises ``DataError``.
+
+    Returns
+    -------
+    LargestExponentResult
+        ``result``, with ``systematic[part]`` (``alternatives``: each choice
+        with its ``exponent`` or ``error``; ``rms_deviation``: of their
+        exponents from ``result``'s), the new ``uncertainty_systematic``
+        (root sum of squares of every part) and ``uncertainty``, and a
+        warning for each alternative that failed.
+    """
+    tried, values = [], []
+    for choice in choices:
+        entry = dict(choice)
+        try:
+            alt = rerun(**choice)
+        except DataError as err:
+            entry["error"] = str(err)
+            said = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in choice.items())
+            result.warnings.append(f"the alternative {said} gave no estimate ({str(err).split(';')[0]}); "
+                                   "the systematic uncertainty leaves it out")
+        else:
+            entry["exponent"] = alt.exponent
+            values.append(alt.exponent)
+        tried.append(entry)
+    dev = math.sqrt(float(np.mean((np.array(values) - result.exponent) ** 2))) if values else 0.0
+    result.systematic[part] = {"alternatives": tried, "rms_deviation": dev}
+    result.uncertainty_systematic = math.sqrt(sum(v["rms_deviation"] ** 2 for v in result.systematic.values()))
+    result.uncertainty = math.hypot(result.uncertainty_statistical, result.uncertainty_systematic)
+    return result
+
+
+def add_embedding_systematic(result: LargestExponentResult, rerun) -> LargestExponentResult:
+    """:func:`add_systematic` over :func:`neighbouring_embeddings` (``rerun(dim=..., delay=...)``)."""
+    choices = [{"dim": d, "delay": t} for d, t in neighbouring_embeddings(result.embedding.dim, result.embedding.delay)]
+    return add_systematic(result, "embedding", choices, rerun)

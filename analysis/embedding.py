@@ -10,8 +10,10 @@ embedding follows row ``i - 1`` by one sample, so ``X_{i+k}`` is ``X_i``
 Automatic choices, each reported in the result:
 
 - delay: the first lag where the autocorrelation falls below ``1/e``
-  (the default), or the first minimum of the time-delayed mutual
-  information (Fraser & Swinney; a map's decays without one);
+  (the default of the divergence estimators), the first minimum of the
+  time-delayed mutual information (Fraser & Swinney; a map's decays
+  without one), or the earlier of the two (``"earliest"``, the default of
+  the local-linear spectrum: see :func:`choose_delay`);
 - dimension: the smallest ``m`` whose fraction of false nearest neighbours
   is below a threshold (Kennel, Brown & Abarbanel), or the smallest ``m``
   where Cao's ``E1(m)`` has saturated near 1 (Cao).
@@ -39,9 +41,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from analysis.neighbours import nearest_neighbour
-from analysis.validation import DataError, as_multivariate, as_series, check_int, check_length
+from analysis.validation import DataError, EstimatorFailure, as_multivariate, as_series, check_int, check_length
 
-DELAY_METHODS = ("mutual_information", "autocorrelation")
+DELAY_METHODS = ("mutual_information", "autocorrelation", "earliest")
 DIM_METHODS = ("fnn", "cao")
 
 #: Default bins per axis of the mutual-information histogram (TISEAN ``mutual`` uses 16).
@@ -63,18 +65,21 @@ class DelayChoice:
     delay : int
         The chosen delay in samples.
     method : str
-        ``"mutual_information"`` (first minimum) or ``"autocorrelation"``
-        (first lag below ``1/e``).
+        The criterion that gave :attr:`delay`: ``"mutual_information"``
+        (first minimum) or ``"autocorrelation"`` (first lag below ``1/e``).
     lags : ndarray of int
         Lags at which :attr:`curve` was computed (from 0).
     curve : ndarray
         Mutual information in nats, or the normalised autocorrelation.
+    note : str or None
+        With ``method="earliest"``: which criterion gave the delay, and why.
     """
 
     delay: int
     method: str
     lags: np.ndarray = field(repr=False)
     curve: np.ndarray = field(repr=False)
+    note: str | None = None
 
 
 @dataclass
@@ -236,13 +241,23 @@ def choose_delay(x, method: str = "autocorrelation", *, max_lag: int | None = No
     Parameters
     ----------
     x : array_like, shape (n,)
-    method : {"autocorrelation", "mutual_information"}
+    method : {"autocorrelation", "mutual_information", "earliest"}
         The first lag where the autocorrelation drops below ``1/e``, or the
         first local minimum of the mutual information (Fraser & Swinney); a
         "minimum" at the level of independent samples (twice
         :func:`independence_level`) is the estimator's bias and does not
         count. The default is the autocorrelation because the mutual
-        information of a map decays without a minimum.
+        information of a map decays without a minimum. ``"earliest"``: the
+        smaller of the two lags (the autocorrelation's alone where the
+        mutual information has no minimum). Both criteria look for delay
+        coordinates independent enough to unfold the attractor, and each
+        overshoots in a known case: the autocorrelation where a slow
+        component keeps it high (the lobe switching of Lorenz's x: 32
+        samples at dt = 0.01 against the mutual information's 18), the
+        mutual information where it has no genuine minimum and a
+        fluctuation near its floor passes for one (Hénon x: 11 for some
+        seeds, where the autocorrelation gives 1). The earlier lag is the
+        first at which one of them says the coordinates are independent.
     max_lag : int, optional
         Largest lag examined (default ``min(n // 10, 1000)``).
     bins : int
@@ -254,9 +269,10 @@ def choose_delay(x, method: str = "autocorrelation", *, max_lag: int | None = No
 
     Raises
     ------
-    DataError
-        If the criterion is not met up to ``max_lag`` (give the delay
-        explicitly, or a larger ``max_lag``).
+    EstimatorFailure
+        (a ``DataError``) if the criterion is not met up to ``max_lag``
+        (give the delay explicitly, or a larger ``max_lag``); with
+        ``"earliest"``, if neither is.
 
     References
     ----------
@@ -265,6 +281,26 @@ def choose_delay(x, method: str = "autocorrelation", *, max_lag: int | None = No
     x = as_series(x)
     if method not in DELAY_METHODS:
         raise DataError(f"delay method must be one of {', '.join(DELAY_METHODS)}, got {method!r}")
+    if method == "earliest":
+        try:
+            mi = choose_delay(x, "mutual_information", max_lag=max_lag, bins=bins)
+        except EstimatorFailure as err:
+            mi, why = None, str(err).split(";")[0]
+        try:
+            ac = choose_delay(x, "autocorrelation", max_lag=max_lag)
+        except EstimatorFailure:
+            if mi is None:
+                raise
+            mi.note = "the earlier criterion: the autocorrelation stays above 1/e"
+            return mi
+        if mi is None:
+            ac.note = f"the earlier criterion: {why}"
+        elif mi.delay < ac.delay:
+            mi.note = f"the earlier criterion (the autocorrelation's 1/e lag is {ac.delay})"
+            return mi
+        else:
+            ac.note = f"the earlier criterion (the mutual information's first minimum is at {mi.delay})"
+        return ac
     max_lag = _default_max_lag(x.size) if max_lag is None else check_int(max_lag, "max_lag", 1)
     lags = np.arange(max_lag + 1)
     if method == "mutual_information":
@@ -276,7 +312,7 @@ def choose_delay(x, method: str = "autocorrelation", *, max_lag: int | None = No
             where = np.nonzero(curve <= floor)[0]
             how = f"decays to the level of independent samples at lag {where[0]}" if where.size else \
                 f"has no minimum up to lag {max_lag}"
-            raise DataError(
+            raise EstimatorFailure(
                 f"the mutual information {how} without a minimum (typical of maps); give the delay "
                 "explicitly (1 for a map) or use delay method 'autocorrelation'"
             )
@@ -285,7 +321,7 @@ def choose_delay(x, method: str = "autocorrelation", *, max_lag: int | None = No
         curve = autocorrelation(x, max_lag)
         below = np.nonzero(curve[1:] < np.exp(-1.0))[0]
         if below.size == 0:
-            raise DataError(
+            raise EstimatorFailure(
                 f"the autocorrelation stays above 1/e up to lag {max_lag}; give the delay explicitly"
             )
         delay = int(below[0]) + 1
@@ -383,8 +419,9 @@ def choose_dimension(x, delay: int, method: str = "fnn", *, max_dim: int = 10, t
 
     Raises
     ------
-    DataError
-        If no dimension up to ``max_dim`` meets the criterion.
+    EstimatorFailure
+        (a ``DataError``) if no dimension up to ``max_dim`` meets the
+        criterion (noise fills every dimension).
 
     References
     ----------
@@ -419,7 +456,7 @@ def choose_dimension(x, delay: int, method: str = "fnn", *, max_dim: int = 10, t
                 break
     met = curve[-1] < thr if method == "fnn" else curve[-1] >= thr
     if not met:
-        raise DataError(
+        raise EstimatorFailure(
             f"no embedding dimension up to {max_dim} meets the {method} criterion (threshold {thr:g}) at delay "
             f"{delay}; give the dimension explicitly (dim=), or a smaller delay"
         )
@@ -434,7 +471,8 @@ def mean_period(x) -> int:
     """
     x = as_series(x)
     f = np.fft.rfftfreq(x.size)
-    psd = np.abs(np.fft.rfft(x - x.mean())) ** 2
+    y = x / np.max(np.abs(x))  # the period does not depend on units; this keeps the squares finite
+    psd = np.abs(np.fft.rfft(y - y.mean())) ** 2
     mf = np.sum(f[1:] * psd[1:]) / np.sum(psd[1:])
     return int(np.ceil(1.0 / mf))
 
@@ -452,7 +490,7 @@ def embed(x, dim: int | None = None, delay: int | None = None, *, dim_method: st
     dim, delay : int, optional
         ``None``: chosen by ``dim_method`` / ``delay_method`` (scalar series only).
     dim_method : {"fnn", "cao"}
-    delay_method : {"mutual_information", "autocorrelation"}
+    delay_method : {"mutual_information", "autocorrelation", "earliest"}
     max_dim : int
         Largest dimension examined by the automatic choice.
     theiler : int
@@ -487,7 +525,9 @@ def embed(x, dim: int | None = None, delay: int | None = None, *, dim_method: st
         if delay is None:
             delay_choice = choose_delay(series, delay_method)
             delay = delay_choice.delay
-            delay_source = f"automatic: {delay_method}"
+            delay_source = f"automatic: {delay_choice.method}"
+            if delay_choice.note:
+                delay_source += f" ({delay_choice.note})"
         else:
             delay = check_int(delay, "delay")
         if dim is None:

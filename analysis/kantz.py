@@ -29,9 +29,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.divergence_curve import (HORIZON_START, N_BATCHES, LargestExponentResult, PairDistances, batch_of,
-                                       batch_sum, follow, followed_length, largest_exponent, plateau_level,
-                                       prepare)
+from analysis.divergence_curve import (HORIZON_START, N_BATCHES, LargestExponentResult, PairDistances,
+                                       add_embedding_systematic, add_systematic, batch_of, batch_sum, follow,
+                                       followed_length, largest_exponent, plateau_level, prepare)
 from analysis.neighbours import theiler_neighbours
 from analysis.line_fits import REGION_MIN_RISE, REGION_REL_TOL
 from analysis.validation import DataError, check_int, check_length, check_positive
@@ -101,6 +101,7 @@ def kantz(
     n_batches: int = N_BATCHES,
     rel_tol: float = REGION_REL_TOL,
     min_rise: float = REGION_MIN_RISE,
+    systematic: bool = True,
 ) -> LargestExponentResult:
     """Largest Lyapunov exponent of a series by Kantz's method.
 
@@ -127,12 +128,17 @@ def kantz(
         ``[start, stop)`` in steps; ``None`` finds the linear region.
     dim_method, delay_method, n_batches, rel_tol, min_rise :
         As :func:`analysis.rosenstein.rosenstein`.
+    systematic : bool
+        Also estimate at the neighbouring embeddings and at half and twice
+        the radius (up to 5 more estimates at the final horizon) for the
+        systematic part of the uncertainty; ``False``: the fit region's part
+        only.
 
     Returns
     -------
     LargestExponentResult
-        ``method="kantz"``; ``parameters`` also holds ``eps``, its choice,
-        and the mean neighbourhood size.
+        ``method="kantz"``; ``parameters`` also holds ``eps`` (in the units
+        of the series), its choice, and the mean neighbourhood size.
 
     Raises
     ------
@@ -155,7 +161,7 @@ def kantz(
                  "use a longer series, or a smaller dim, delay, theiler window, horizon or max_neighbours")
     plateau = plateau_level(X, "log_mean")
     rank = min(EPS_RANK, K) - 1
-    eps_given = None if eps is None else check_positive(eps, "eps")
+    eps_given = None if eps is None else check_positive(eps, "eps") / setup.scale  # the series is standardised
     eps_choice = "given" if eps is not None else f"automatic: median distance to the {rank + 1}th neighbour"
     found = {}
 
@@ -175,7 +181,7 @@ def kantz(
         mask = (J >= 0) & (d <= eps_v)
         n_ref = int(mask.any(axis=1).sum())
         if n_ref < 2:
-            raise DataError(f"fewer than 2 reference points have a neighbour within eps={eps_v:g}; "
+            raise DataError(f"fewer than 2 reference points have a neighbour within eps={eps_v * setup.scale:g}; "
                             "use a larger eps")
         row, col = np.nonzero(mask)
         found.update(eps=eps_v, n_ref=n_ref, n_pairs=row.size)
@@ -185,5 +191,14 @@ def kantz(
     sums, counts = follow(setup, curve_at, plateau)
     neighbourhoods = {"eps": found["eps"], "eps_choice": eps_choice, "max_neighbours": K,
                       "mean_neighbours": found["n_pairs"] / found["n_ref"], "n_reference": found["n_ref"]}
-    return largest_exponent("kantz", setup, sums, counts, plateau, fit_region=fit_region, rel_tol=rel_tol,
-                            min_rise=min_rise, neighbour_parameters=neighbourhoods)
+    res = largest_exponent("kantz", setup, sums, counts, plateau, fit_region=fit_region, rel_tol=rel_tol,
+                           min_rise=min_rise, neighbour_parameters=neighbourhoods)
+    if systematic:
+        again = dict(dt=dt, theiler=w, max_neighbours=K, horizon=sums.shape[1], fit_region=fit_region,
+                     n_batches=n_batches, rel_tol=rel_tol, min_rise=min_rise, systematic=False)
+        add_embedding_systematic(res, lambda dim, delay: kantz(x, dim=dim, delay=delay, eps=eps, **again))
+        # the radius is Kantz's own choice: half and twice it (Kantz & Schreiber 2004, Sect. 5.3: vary eps)
+        used = res.parameters["eps"]
+        add_systematic(res, "eps", [{"eps": 0.5 * used}, {"eps": 2.0 * used}],
+                       lambda eps: kantz(x, dim=emb.dim, delay=emb.delay, eps=eps, **again))
+    return res

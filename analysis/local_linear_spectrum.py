@@ -12,7 +12,29 @@ The state ``X`` can be the delay vectors of one series, or several
 observables (several sites of a field), each optionally delay-embedded.
 Channels are scaled to unit variance before the search and the fits (a
 linear change of coordinates, which leaves the exponents unchanged), so
-that observables in different units weigh alike in the max norm.
+that observables in different units weigh alike in the max norm; the
+scaling cannot overflow (:func:`analysis.validation.standardised`), so a
+series in any units gives the same exponents.
+
+Automatic choices for one series (each reported in ``parameters``):
+
+- the delay: the earlier of the first minimum of the time-delayed mutual
+  information (Fraser & Swinney 1986) and the lag where the
+  autocorrelation falls below ``1/e`` (:func:`analysis.embedding.choose_delay`,
+  ``"earliest"``). The autocorrelation alone overshoots for a flow with a
+  slow component (the lobe switching of Lorenz's x): its ``1/e`` lag then
+  spans so much of the orbit that the reconstructed attractor is folded at
+  the scale of the neighbourhoods, where the local maps are no longer
+  linear (on Lorenz x at ``dt = 0.01`` it gave 32 samples, fits with a
+  relative residual of 0.12 and lambda_1 = 2.8 against 0.906; the mutual
+  information's minimum is at 18). The mutual information alone
+  overshoots for a map, where a fluctuation near its floor passes for a
+  minimum;
+- the step of the fitted maps: the delay. Over one sample of a finely
+  sampled flow the map is close to the identity and the error of each fit
+  (divided by ``step * dt``) dominates the exponent; over one delay the
+  coordinates have changed by as much as the embedding resolves, while the
+  map stays local. For a map (delay 1) this is TISEAN's step of 1.
 
 With a delay embedding of dimension ``m`` larger than the attractor
 needs, the spurious exponents of the extra directions are as unreliable as
@@ -40,7 +62,8 @@ import numpy as np
 from analysis.embedding import Embedding, embed
 from analysis.neighbours import theiler_neighbours
 from analysis.spectrum_measures import count_positive, kaplan_yorke_dimension
-from analysis.validation import DataError, as_multivariate, batch_stderr, check_int, check_length, check_positive
+from analysis.validation import (DataError, as_multivariate, batch_stderr, check_int, check_length, check_positive,
+                                 standardised)
 
 #: TISEAN lyap_spec's default number of neighbours.
 NEIGHBOURS = 30
@@ -179,13 +202,13 @@ def lyapunov_spectrum_from_data(
     dt: float | None = None,
     dim: int | None = None,
     delay: int | None = None,
-    step: int = 1,
+    step: int | None = None,
     neighbours: int | None = None,
     theiler: int = 0,
     align: int | None = None,
     n_batches: int = N_BATCHES,
     dim_method: str = "fnn",
-    delay_method: str = "autocorrelation",
+    delay_method: str | None = None,
 ) -> DataSpectrumResult:
     """Lyapunov spectrum of a series by local linear fits (Sano–Sawada / Eckmann) and QR.
 
@@ -200,10 +223,10 @@ def lyapunov_spectrum_from_data(
         Sampling interval (default 1: exponents per sample).
     dim, delay : int, optional
         Embedding; see :func:`analysis.embedding.embed`.
-    step : int
-        Samples spanned by each fitted tangent map (TISEAN: 1). A finely
-        sampled flow can use a few samples, so that the map is not too
-        close to the identity.
+    step : int, optional
+        Samples spanned by each fitted tangent map. ``None``: the
+        embedding delay (1 for a map, or for several observables without
+        delays; TISEAN's 1).
     neighbours : int, optional
         ``k`` nearest neighbours per fit (default ``max(30, 2 (D + 1))``
         for a state of dimension ``D``).
@@ -216,7 +239,9 @@ def lyapunov_spectrum_from_data(
     n_batches : int
         Batches for the error bars.
     dim_method, delay_method : str
-        Automatic embedding choices for one series (see :func:`analysis.embedding.embed`).
+        Automatic embedding choices for one series (see
+        :func:`analysis.embedding.embed`). ``delay_method=None``:
+        ``"earliest"`` (see above).
 
     Returns
     -------
@@ -236,13 +261,16 @@ def lyapunov_spectrum_from_data(
     """
     arr = as_multivariate(x)
     dt = 1.0 if dt is None else check_positive(dt, "dt")
-    step = check_int(step, "step")
+    step_given = step is not None
+    if step_given:
+        step = check_int(step, "step")
     theiler = check_int(theiler, "theiler", 0)
     n_batches = check_int(n_batches, "n_batches", 2)
-    scale = arr.std(axis=0)
-    scaled = arr / scale
+    scaled, _ = standardised(arr, per_channel=True)
     emb = embed(scaled if arr.shape[1] > 1 else scaled[:, 0], dim, delay, dim_method=dim_method,
-                delay_method=delay_method)
+                delay_method="earliest" if delay_method is None else delay_method)
+    if not step_given:
+        step = emb.delay
     X = emb.vectors
     nv, D = X.shape
     k = default_neighbours(D) if neighbours is None else check_int(neighbours, "neighbours")
@@ -264,7 +292,8 @@ def lyapunov_spectrum_from_data(
     exps, errs = mean[order], err[order]
     params = {
         **emb.describe(),
-        "state_dim": D, "step": step, "neighbours": k,
+        "state_dim": D, "step": step, "step_choice": "given" if step_given else "automatic: the delay",
+        "neighbours": k,
         "neighbours_choice": "given" if neighbours is not None else "automatic: max(30, 2 (D + 1))",
         "theiler": theiler, "align": a, "align_choice": "given" if align is not None else "automatic: 5% of the steps",
         "n_steps": int(local.shape[0]), "n_batches": n_batches, "dt": dt, "norm": "max",

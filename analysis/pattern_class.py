@@ -28,13 +28,18 @@ applies the rules, first that fires wins:
      reported).
 
 4. **chaotic**: for the other (time-dependent) states, the largest
-   Lyapunov exponent of a short tangent-space run exceeds ``2`` standard
-   errors (the project's convention for "positive beyond its error bar",
-   :data:`analysis.spectrum_measures.POSITIVE_Z`) *and* the apparent exponent
-   ``ln((t_a + T) / t_a) / T`` that a tangent vector growing only linearly in
-   time (a neutral direction with phase drift, present in every regular
-   time-dependent state with a conserved quantity) would show after
-   alignment time ``t_a`` and averaging time ``T``.
+   Lyapunov exponent of a short tangent-space run exceeds ``2`` honest
+   standard errors (the project's convention for "positive beyond its error
+   bar", :data:`analysis.spectrum_measures.POSITIVE_Z`; the honest error is
+   the larger of batch means and blocking, :func:`analysis.convergence.diagnose`)
+   *and* the apparent exponent ``ln((t_a + T) / t_a) / T`` that a tangent
+   vector growing only linearly in time (a neutral direction with phase
+   drift, present in every regular time-dependent state with a conserved
+   quantity) would show after alignment time ``t_a`` and averaging time
+   ``T``, *and* the convergence diagnostics trust the error bar (enough
+   independent samples, a blocking plateau or an upper bound, no change of
+   regime within the run). Spectra stored without diagnostics (before they
+   existed) are judged without the last condition, with a note.
 5. **coexistence** (static and moving domains together): some cells are
    occupied by myosin all the time (the field above its space-time mean in at
    least :attr:`Thresholds.occupied` = 98 % of the frames), forming at least
@@ -461,13 +466,23 @@ def linear_growth_floor(t_align: float, t_average: float) -> float:
 
 
 def lyapunov_verdict(exponent: float, stderr: float, t_align: float, t_average: float,
-                     thresholds: Thresholds = THRESHOLDS) -> tuple[bool, str]:
-    """Rule 4: ``(chaotic, explanation)`` for a largest exponent and its standard error."""
+                     thresholds: Thresholds = THRESHOLDS, trustworthy: bool | None = None,
+                     reasons=()) -> tuple[bool, str]:
+    """Rule 4: ``(chaotic, explanation)`` for a largest exponent and its (honest) standard error.
+
+    ``trustworthy`` is the verdict of the convergence diagnostics on the
+    error bar (:attr:`analysis.convergence.Convergence.trustworthy`, with
+    its ``reasons``); None where none were made (then the rule ignores it).
+    """
     floor = linear_growth_floor(t_align, t_average)
     bar = thresholds.lyapunov_sigmas * stderr
     text = (f"lambda1 = {exponent:.4g} +- {stderr:.2g} (T = {t_average:g}), "
             f"{thresholds.lyapunov_sigmas:g} standard errors {bar:.2g}, linear-growth floor {floor:.2g}")
-    return bool(exponent > bar and exponent > floor), text
+    if trustworthy is False:
+        text += "; error bar not trustworthy: " + ("; ".join(reasons) if reasons else "see the diagnostics")
+    elif trustworthy is None:
+        text += "; error bar not checked by convergence diagnostics"
+    return bool(exponent > bar and exponent > floor and trustworthy is not False), text
 
 
 def needs_spectrum(features: PatternFeatures, thresholds: Thresholds = THRESHOLDS) -> bool:
@@ -493,7 +508,9 @@ def classify(features: PatternFeatures | None, *, failure: str | None = None, ly
         The message of a failed integration (rule 1).
     lyapunov : dict, optional
         ``{"exponent", "stderr", "t_align", "t_average"}`` of the largest
-        exponent computed from the end of the window (rule 4); without it
+        exponent computed from the end of the window (rule 4), ``stderr``
+        the honest error, and optionally ``"trustworthy"`` and
+        ``"convergence_reasons"`` of the convergence diagnostics; without it
         rule 4 cannot fire.
     thresholds : Thresholds
 
@@ -531,7 +548,8 @@ def classify(features: PatternFeatures | None, *, failure: str | None = None, ly
     lyap_text = "no spectrum computed"
     if lyapunov is not None:
         chaotic, lyap_text = lyapunov_verdict(lyapunov["exponent"], lyapunov["stderr"], lyapunov["t_align"],
-                                              lyapunov["t_average"], th)
+                                              lyapunov["t_average"], th, lyapunov.get("trustworthy"),
+                                              lyapunov.get("convergence_reasons") or ())
         if chaotic:
             return Classification("chaotic", 4, f"{lyap_text}; {shape}", notes)
         if lyapunov["exponent"] > 0:

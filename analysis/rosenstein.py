@@ -25,9 +25,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.divergence_curve import (HORIZON_START, N_BATCHES, LargestExponentResult, PairDistances, batch_of,
-                                       batch_sum, follow, followed_length, largest_exponent, plateau_level,
-                                       prepare)
+from analysis.divergence_curve import (HORIZON_START, N_BATCHES, LargestExponentResult, PairDistances,
+                                       add_embedding_systematic, batch_of, batch_sum, follow, followed_length,
+                                       largest_exponent, plateau_level, prepare)
 from analysis.neighbours import theiler_neighbours
 from analysis.line_fits import REGION_MIN_RISE, REGION_REL_TOL
 from analysis.validation import check_length
@@ -83,6 +83,7 @@ def rosenstein(
     n_batches: int = N_BATCHES,
     rel_tol: float = REGION_REL_TOL,
     min_rise: float = REGION_MIN_RISE,
+    systematic: bool = True,
 ) -> LargestExponentResult:
     """Largest Lyapunov exponent of a series by Rosenstein's method.
 
@@ -110,10 +111,17 @@ def rosenstein(
         Contiguous batches of reference points for the error bar.
     rel_tol, min_rise : float
         Criteria of the automatic linear region.
+    systematic : bool
+        Also estimate at the neighbouring embeddings
+        (:func:`analysis.divergence_curve.neighbouring_embeddings`: up to 3
+        more estimates at the final horizon) for the systematic part of the
+        uncertainty; ``False``: the fit region's part only.
 
     Returns
     -------
     LargestExponentResult
+        ``uncertainty`` includes the systematic parts (see
+        :mod:`analysis.divergence_curve`).
 
     Raises
     ------
@@ -143,5 +151,10 @@ def rosenstein(
         return divergence_curve(dist_of, q[ok], j[ok, 0], setup.n_batches)
 
     sums, counts = follow(setup, curve_at, plateau)
-    return largest_exponent("rosenstein", setup, sums, counts, plateau, fit_region=fit_region, rel_tol=rel_tol,
-                            min_rise=min_rise)
+    res = largest_exponent("rosenstein", setup, sums, counts, plateau, fit_region=fit_region, rel_tol=rel_tol,
+                           min_rise=min_rise)
+    if systematic:
+        add_embedding_systematic(res, lambda dim, delay: rosenstein(
+            x, dt=dt, dim=dim, delay=delay, theiler=w, horizon=sums.shape[1], fit_region=fit_region, n_batches=n_batches,
+            rel_tol=rel_tol, min_rise=min_rise, systematic=False))
+    return res

@@ -12,12 +12,19 @@ from __future__ import annotations
 
 import numpy as np
 
-#: A positive exponent must exceed this many standard errors.
+#: A positive exponent must exceed this many standard errors (about 97.7 % one-sided for a normal error).
 POSITIVE_Z = 2.0
 
 
 def count_positive(exponents, stderr=None, z: float = POSITIVE_Z) -> int:
-    """Number of exponents positive beyond ``z`` standard errors (all > 0 if no stderr)."""
+    """Number of exponents positive beyond ``z`` standard errors (all > 0 if no stderr).
+
+    The rule of every ``n_positive`` of the project: ``lambda_i > z sigma_i``
+    with ``sigma_i`` the honest standard error (for tangent-space spectra the
+    larger of batch means and blocking, :func:`analysis.convergence.diagnose`;
+    for an ensemble its pooled error). Whether the error bars themselves can
+    be trusted is judged apart (``convergence.trustworthy``).
+    """
     lam = np.asarray(exponents, dtype=float)
     err = np.zeros_like(lam) if stderr is None else np.asarray(stderr, dtype=float)
     return int(np.sum(lam > z * err))

@@ -184,7 +184,7 @@ def subsystem_spectra(
     placements = check_int(placements, "placements")
     windows = {s: window_sites(n_sites, s, placements, periodic) for s in size_list}
     used = np.unique(np.concatenate([w.ravel() for w in windows.values()]))
-    flat = used[np.ptp(u[:, used], axis=0) == 0]
+    flat = used[np.all(u[:, used] == u[0, used], axis=0)]
     if flat.size:
         raise DataError(f"site {int(flat[0])} of the field is constant ({flat.size} used sites are): a window "
                         "containing it has no dynamics there; give a field that varies at every site")
@@ -225,3 +225,46 @@ def subsystem_spectra(
         stderr=errs, n_positive=npos, max_exponent=lmax, fit_n_positive=fit_n, fit_max_exponent=fit_l,
         dt=dt, periodic=periodic, parameters=params, results=results,
     )
+
+
+def subsystems_chaos_test(u, res: SubsystemSpectra, *, n_surrogates: int | None = None, seed: int | None = None,
+                          rng: np.random.Generator | None = None, alpha: float | None = None):
+    """The chaos test (:func:`analysis.chaos_test.chaos_test`) of the largest windows of ``res``.
+
+    The surrogates are multivariate IAAFT surrogates of every site the
+    largest windows use (they keep the cross-spectra between the sites);
+    the statistic is the local-constant prediction error of each window's
+    state (its sites, with ``res``'s ``dim`` and ``delay``), averaged over
+    the placements. The exponent the verdict needs positive is the mean over
+    placements of the largest window's largest exponent, with the standard
+    uncertainty ``sqrt(mean(stderr^2) + spread^2)`` of one placement (the
+    batch error and the spread over placements; the placements see one
+    field, so the spread is not divided by their number).
+
+    Parameters
+    ----------
+    u : array_like, shape (time, space)
+        The field ``res`` was estimated from.
+    res : SubsystemSpectra
+    n_surrogates, seed, rng, alpha :
+        As :func:`analysis.chaos_test.chaos_test` (``None``: its defaults).
+
+    Returns
+    -------
+    ChaosTest
+    """
+    from analysis.chaos_test import ALPHA, N_SURROGATES, chaos_test
+
+    u = as_field(u)
+    s_max = int(res.sizes[-1])
+    windows = window_sites(u.shape[1], s_max, len(res.placements[-1]), res.periodic)
+    used = np.unique(windows)
+    groups = [np.searchsorted(used, w) for w in windows]
+    lam = res.max_exponent[-1]
+    err = res.stderr[-1][:, 0]
+    spread = float(lam.std(ddof=1)) if lam.size > 1 else 0.0
+    unc = float(np.sqrt(np.mean(err ** 2) + spread ** 2))
+    return chaos_test(u[:, used], float(lam.mean()), unc, dim=int(res.parameters["dim"]),
+                      delay=int(res.parameters["delay"]),
+                      n_surrogates=N_SURROGATES if n_surrogates is None else n_surrogates, rng=rng, seed=seed,
+                      alpha=ALPHA if alpha is None else alpha, groups=groups)

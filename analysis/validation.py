@@ -18,6 +18,16 @@ class DataError(ValueError):
     """Data or parameters an estimator cannot use; the message says what would do."""
 
 
+class EstimatorFailure(DataError):
+    """The estimator ran, but the data do not have what it needs (no linear region, no embedding dimension).
+
+    A finding about the data rather than a mistake in the input: white noise
+    has no embedding dimension and no exponential divergence. A caller that
+    also tests the data against surrogates (:mod:`analysis.chaos_test`)
+    reports it next to the test's verdict instead of failing.
+    """
+
+
 def _numeric(x, name: str) -> np.ndarray:
     try:
         arr = np.asarray(x, dtype=float)
@@ -58,7 +68,7 @@ def as_series(x, name: str = "series") -> np.ndarray:
     if arr.size == 0:
         raise DataError(f"{name} is empty")
     _finite(arr, name)
-    if np.ptp(arr) == 0:
+    if np.all(arr == arr[0]):  # not ptp: max - min overflows for values near 1e308
         raise DataError(f"{name} is constant (every value is {arr[0]:g}): there are no dynamics to estimate")
     return arr
 
@@ -80,7 +90,7 @@ def as_multivariate(x, name: str = "series") -> np.ndarray:
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise DataError(f"{name} is empty (shape {arr.shape})")
     _finite(arr, name)
-    const = np.nonzero(np.ptp(arr, axis=0) == 0)[0]
+    const = np.nonzero(np.all(arr == arr[0], axis=0))[0]
     if const.size:
         raise DataError(
             f"{name}: channel {int(const[0])} is constant (every value is {arr[0, const[0]]:g}); "
@@ -107,6 +117,40 @@ def as_field(x, name: str = "field") -> np.ndarray:
         raise DataError(f"{name} of shape {arr.shape} has no space-time extent")
     _finite(arr, name)
     return arr
+
+
+def standardised(arr: np.ndarray, per_channel: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """``(x - mean) / scale`` of a finite ``(n, c)`` array, without overflow or underflow for any magnitude.
+
+    The estimators are scale-free (an exponent does not depend on the units
+    of the series), so they work on standardised values: a series scaled by
+    ``1e308`` or ``1e-300`` gives the same numbers as the original. The
+    values are divided by ``max |x|`` first (so that squares cannot
+    overflow), then the mean is removed and the result divided by its
+    standard deviation.
+
+    Parameters
+    ----------
+    arr : ndarray, shape (n, c)
+        Finite values; no channel constant.
+    per_channel : bool
+        ``True``: each channel to unit variance. ``False``: one factor for
+        all channels (their mean variance becomes 1), which keeps the
+        Euclidean metric between channels (only the means are removed per
+        channel).
+
+    Returns
+    -------
+    z : ndarray, shape (n, c)
+    scale : ndarray, shape (c,)
+        ``x - mean(x) = scale * z`` for each channel.
+    """
+    arr = np.asarray(arr, dtype=float)
+    peak = np.max(np.abs(arr), axis=0) if per_channel else np.full(arr.shape[1], np.max(np.abs(arr)))
+    y = arr / peak
+    y = y - y.mean(axis=0)
+    sd = y.std(axis=0) if per_channel else np.full(arr.shape[1], np.sqrt(np.mean(y.var(axis=0))))
+    return y / sd, peak * sd
 
 
 def check_int(value, name: str, minimum: int = 1) -> int:

@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_phase_diagram.py [--outdir DIR] [--workers 1] [--only catch|slip]
 
-Common parameters (../shared/MODEL.md): c = 0.1, chi0 = chi1 = 1,
+Common parameters (docs/model.md): c = 0.1, chi0 = chi1 = 1,
 chi2 = 0.01, chi3 = -0.001, D = 1, zeta2 = 0.215, k = 0.2, L = 10; these are
 the ``pulse`` scene's (catch bond, alpha = 3) and the ``wavetrain`` scene's
 (slip bond, alpha = -2.32), whose other numerics the two diagrams start

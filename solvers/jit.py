@@ -26,6 +26,12 @@ differ in what they compile to never share a name.
 
 No ``fastmath`` flags: a blow-up must surface as a non-finite number that the
 callers detect, not be optimised away (``nnan``/``ninf``).
+
+Compiling (a cache miss) can take a minute on a first run, while loading from
+the disk cache takes a fraction of a second. :func:`on_compile` lets a caller
+(the command line) hear of a compilation before it starts, through numba's
+event API (the ``numba:compile`` event fires only when numba compiles, not
+when it loads a cached function); this module itself prints nothing.
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ import types
 
 import numba
 import numpy as np
+from numba.core import event as _event
 from numba.extending import register_jitable
 
 #: numba options shared by every compiled kernel in stchaos.
@@ -90,6 +97,43 @@ def compile_closure(fn):
 def jit(fn):
     """Compile a module-level function with the project's numba options."""
     return numba.njit(**JIT_OPTIONS)(fn)
+
+
+class _CompileListener(_event.Listener):
+    """Calls ``callback(name)`` at the start of each outermost numba compilation."""
+
+    def __init__(self, callback):
+        self.callback = callback
+        self.depth = 0
+
+    def on_start(self, event):
+        if self.depth == 0:
+            fn = getattr(event.data.get("dispatcher"), "py_func", None)
+            self.callback(getattr(fn, "__module__", "?") + "." + getattr(fn, "__qualname__", "?"))
+        self.depth += 1
+
+    def on_end(self, event):
+        self.depth = max(0, self.depth - 1)
+
+
+_listener: _CompileListener | None = None
+
+
+def on_compile(callback) -> None:
+    """Call ``callback(name)`` before numba compiles a function (not when it loads one from the disk cache).
+
+    ``name`` is the function's module and qualified name. One callback at a
+    time: a new one replaces the old, ``None`` removes it. Compilations nested
+    inside another (a function compiled because the one being compiled calls
+    it) are not reported apart.
+    """
+    global _listener
+    if _listener is not None:
+        _event.unregister("numba:compile", _listener)
+        _listener = None
+    if callback is not None:
+        _listener = _CompileListener(callback)
+        _event.register("numba:compile", _listener)
 
 
 def _source_files(fn, seen: set, depth: int = 2) -> set[str]:

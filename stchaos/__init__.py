@@ -7,7 +7,7 @@ Public API (imported lazily, so that ``stchaos --help`` stays fast)::
     res.exponents, res.stderr, res.kaplan_yorke_dimension
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 _EXPORTS = {
     "lyapunov_spectrum": ("stchaos.run.spectrum", "lyapunov_spectrum"),
@@ -25,6 +25,7 @@ _EXPORTS = {
     "sweep": ("stchaos.run.sweep", "sweep"),
     "simulate": ("stchaos.run.simulate", "simulate"),
     "size_scaling": ("stchaos.run.size_scaling", "size_scaling"),
+    "ensemble_spectrum": ("stchaos.run.ensemble", "ensemble_spectrum"),
     "InputError": ("stchaos.errors", "InputError"),
     "IntegrationError": ("stchaos.errors", "IntegrationError"),
 }

@@ -38,10 +38,11 @@ LOWER_TIER = ("solvers", "analysis")
 CORRELATED = "analysis.correlated"
 CLI = "stchaos.cli"
 CLI_IMPORTERS_ALLOWED = ("stchaos.__main__",)
-BOTTOM = ("stchaos", "stchaos.errors", "stchaos.results")
+BOTTOM = ("stchaos", "stchaos.errors", "stchaos.results", "stchaos.provenance")
 LAYERS = {
     "stchaos.errors": ("only", BOTTOM),
     "stchaos.results": ("only", BOTTOM),
+    "stchaos.provenance": ("only", ("stchaos",)),
     "stchaos.models": ("only", BOTTOM),
     "stchaos.storage": ("only", BOTTOM + ("stchaos.models",)),
     "stchaos.run": ("not", ("stchaos.elastomer", "stchaos.plots", "stchaos.cli")),
@@ -259,6 +260,14 @@ def test_only_the_command_line_imports_the_command_line():
     bad = _violations(lambda m: not _within(m, CLI) and m not in CLI_IMPORTERS_ALLOWED,
                       lambda s, t: not _within(t, CLI))
     assert not bad, "modules outside stchaos/cli/ import the command line:\n" + "\n".join(bad)
+
+
+def test_no_command_imports_another_command():
+    """What two subcommands share lives in stchaos/cli/common.py (or below), not in one of them."""
+    commands = CLI + ".commands"
+    bad = _violations(lambda m: _within(m, commands) and m != commands,
+                      lambda s, t: not _within(t, commands) or t == commands)
+    assert not bad, "subcommands import each other:\n" + "\n".join(bad)
 
 
 # --- rule 4 ---------------------------------------------------------------------------------------------------

@@ -4,22 +4,65 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 
 import numpy as np
 
 from stchaos.errors import InputError
 
+#: how the help of a numerics option states its default
+NUMERICS_DEFAULT = "(default: the scene's, else the system's; see 'stchaos systems')"
+#: the one meaning of --initial, in every command that takes it: a state to start from, in a file
+INITIAL_METAVAR = "FILE.h5|FILE.npy"
+INITIAL_HELP = ("start from a state in a file: the last frame of a simulation file (.h5, what 'stchaos simulate' "
+                "writes) or a state vector (.npy, the fields one after another; default: the seeded initial state)")
+
 
 def finite_float(text):
-    """argparse type: a finite float."""
+    """argparse type: a finite float (digit-group underscores, which ``float`` accepts, are refused)."""
     try:
+        if "_" in text:
+            raise ValueError
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
     return value
+
+
+def positive_float(text):
+    """argparse type: a finite float > 0."""
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    return value
+
+
+def integer(text):
+    """argparse type: an integer written as digits (``int`` would also take ``1_0`` as 10)."""
+    if not re.fullmatch(r"\s*[+-]?\d+\s*", text):
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}")
+    return int(text)
+
+
+def seed_number(text):
+    """argparse type of ``--seed``: an integer >= 0 (what numpy's generators take)."""
+    value = integer(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (numpy's random generators take no negative seeds): {text!r}")
+    return value
+
+
+def add_qr_arguments(p) -> None:
+    """The QR interval, in one of two units: ``--qr-time T`` (a time) or ``--qr-every M`` (steps)."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--qr-time", type=positive_float, metavar="T",
+                       help="time between QR re-orthonormalisations, rounded to whole steps of --dt (default: the "
+                            "scene's or system's qr_time, see 'stchaos systems')")
+    group.add_argument("--qr-every", type=integer, metavar="M",
+                       help="the same interval as a number of steps, instead of --qr-time (default: from qr_time)")
 
 
 def subsystem_sizes(text):
@@ -38,10 +81,11 @@ def add_grid_arguments(p, vary_help: str) -> None:
     (--scheduler, --workers) and its resumable file (--out, --retry-failed)."""
     p.add_argument("--vary", action="append", required=True, metavar="NAME=START:STOP:STEP|V1,V2,...",
                    help=vary_help)
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="fix another parameter (repeatable)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="fix another parameter (repeatable; default: none)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="use the existing dask cluster at ADDRESS "
-                                                          "(e.g. tcp://HOST:8786) instead of a local one")
-    p.add_argument("--workers", type=int, metavar="N",
+                                                          "(e.g. tcp://HOST:8786; default: a local one)")
+    p.add_argument("--workers", type=integer, metavar="N",
                    help="worker processes of the local cluster (default: the cores, at most one per point)")
     p.add_argument("--out", required=True, metavar="FILE.h5", help="the sweep file (one group per point)")
     p.add_argument("--retry-failed", action="store_true", help="compute again the points stored as failed")
@@ -113,3 +157,13 @@ class Progress:
         if self.bar is not None:
             self.bar.close()
             self.bar = None
+
+
+def print_verdict(test: dict | None) -> None:
+    """The chaos test's verdict, first, in one or two lines."""
+    if test is None:
+        print("verdict: no chaos test (--no-chaos-test)")
+        return
+    print(f"verdict: {test['verdict']}")
+    print(f"  {test['reason']}; {test['n_surrogates']} {test['surrogate_method']} surrogates, "
+          f"statistic: {test['statistic']['name']}")

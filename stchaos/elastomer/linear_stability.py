@@ -1,6 +1,6 @@
 """Linear stability of the homogeneous state of the active elastomer: M(q), phase classes.
 
-Linearising the elastomer (../shared/MODEL.md) about ``eps = 0, rho = rho0 = 1/k``,
+Linearising the elastomer (docs/model.md) about ``eps = 0, rho = rho0 = 1/k``,
 a Fourier mode of wavenumber q obeys ``d/dt [eps, rho] = M(q) [eps, rho]``::
 
     M(q) = [[ -h A,                            -h Z                               ],
@@ -76,7 +76,7 @@ point, where a pair of real eigenvalues turns into a complex pair.
 
 References
 ----------
-.. [1] ../shared/MODEL.md, "Exact properties to test against": the linear
+.. [1] docs/model.md, "Exact properties to test against": the linear
    operator M(q) and its discrete counterpart.
 .. [2] The source paper (renewable active matter: an elastic actin mesh on
    which myosin binds, contracts and unbinds under strain), its linear
@@ -94,7 +94,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stchaos.errors import InputError
+from stchaos.errors import InputError, did_you_mean
 
 #: class number -> (roman numeral, name)
 PHASE_CLASSES = {
@@ -669,4 +669,4 @@ def scene_values(target: str, overrides: dict | None = None) -> tuple[str, dict]
 
         return "elastomer", dict(get_system("elastomer", overrides).values)
     raise InputError(f"'{target}' is not an elastomer scene ({', '.join(scene_names())}, or a .toml path) "
-                     "nor the system elastomer")
+                     f"nor the system elastomer{did_you_mean(target, [*scene_names(), 'elastomer'])}")

@@ -27,7 +27,7 @@ has ``status = "failed: ..."`` and the class ``failed``.
 
 References
 ----------
-.. [1] ../shared/MODEL.md, "Scenes from the paper": segregation, travelling
+.. [1] docs/model.md, "Scenes from the paper": segregation, travelling
    pulses, wavetrains and spatiotemporal chaos of the renewable active
    elastomer, and the (zeta1, B) diagrams for catch and slip bonds.
 """
@@ -151,7 +151,9 @@ class PhaseResult:
         :class:`analysis.pattern_class.PatternFeatures` of the window (None for a collapse before a window).
     lyapunov : dict or None
         ``exponents``, ``stderr`` (lists), ``exponent``/``stderr`` of the
-        largest, ``t_align``, ``t_average``, ``wall_s``; None if no spectrum ran.
+        largest (honest errors), ``t_align``, ``t_average``, ``wall_s``,
+        ``trustworthy`` and ``convergence_reasons`` (the convergence
+        diagnostics); None if no spectrum ran.
     failure : str or None
         The message of a failed integration (contractile collapse).
     collapse : dict or None
@@ -297,7 +299,9 @@ def measure_phase(target, params=None, *, t_total=None, t_window=None, save_ever
         lyap = {"exponent": float(res.exponents[0]), "stderr": float(res.stderr[0]), "t_align": num["t_align"],
                 "t_average": float(res.lyapunov.t_averaged),
                 "exponents": [float(x) for x in res.exponents], "stderrs": [float(x) for x in res.stderr],
-                "error_method": res.lyapunov.error_method, "wall_s": res.wall_s}
+                "error_method": res.lyapunov.error_method, "wall_s": res.wall_s,
+                "trustworthy": res.trustworthy,  # the convergence diagnostics of the honest error bars
+                "convergence_reasons": [] if res.convergence is None else list(res.convergence.reasons)}
     cls = classify(feats, lyapunov=lyap, thresholds=thresholds)
     return PhaseResult(cls.phase, cls.rule, cls.reason, cls.notes, feats.to_dict(), lyap, None, None, num,
                        dict(system.values), window, time.perf_counter() - start)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from stchaos import provenance
 from stchaos.errors import InputError
 
 
@@ -124,6 +125,7 @@ def reproduce(scene: str, out_dir, params=None, *, t_total: float = 600.0, t_ski
         "subsystems_data": data_sub, "subsystems_tangent": tan_sub, "spectrum": spec.to_dict(),
         "files": sorted(p.name for p in out.iterdir()) + ["summary.json"],
         "wall_s": time.perf_counter() - start,
+        "provenance": provenance.record(),
     }
     (out / "summary.json").write_text(json.dumps(_finite(summary)))
     return summary

@@ -38,6 +38,8 @@ class Numerics:
 def parse_numeric(name: str, value):
     """A numerics entry converted to its type (:data:`NUMERICS`), or InputError."""
     kind = NUMERICS[name]
+    if kind is not str and isinstance(value, str) and "_" in value:  # float("2_8") is 28: refuse the typo
+        raise InputError(f"numerics entry {name} must be a plain number (no '_' in it), got {value!r}")
     try:
         if kind is int:
             as_float = float(value)

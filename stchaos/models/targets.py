@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stchaos.errors import InputError
+from stchaos.errors import InputError, did_you_mean
 from stchaos.models.scenes import Scene, is_scene, load_scene, scene_names
 from stchaos.models.systems import SYSTEMS, System, get_system
 
@@ -51,7 +51,7 @@ def resolve_target(target, params: dict | None = None) -> Target:
         else:
             raise InputError(
                 f"'{target}' is neither a scene ({', '.join(scene_names())}, or a .toml path) "
-                f"nor a system ({', '.join(SYSTEMS)})"
+                f"nor a system ({', '.join(SYSTEMS)}){did_you_mean(target, [*scene_names(), *SYSTEMS])}"
             )
     elif params:
         raise InputError("params can only be given with a system or scene name")
@@ -63,8 +63,13 @@ def resolve_target(target, params: dict | None = None) -> Target:
 
 
 def check_initial_state(system: System, y) -> np.ndarray:
-    """A user-given initial state, checked against the system's dimension and finiteness."""
-    y = np.ascontiguousarray(y, dtype=np.float64).ravel()
+    """A user-given initial state, checked against the system's dimension and finiteness (real numbers only)."""
+    if np.iscomplexobj(y):
+        raise InputError("the initial state holds complex values; a state is real: save its real part (np.real)")
+    try:
+        y = np.ascontiguousarray(y, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"the initial state must be numbers, got {np.asarray(y).dtype} values") from None
     if y.size != system.dim:
         raise InputError(f"initial state has {y.size} values, {system.name} with these parameters has {system.dim}")
     if not np.all(np.isfinite(y)):

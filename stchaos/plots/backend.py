@@ -22,3 +22,10 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def supported_formats() -> dict[str, str]:
+    """File extensions (without the dot) the Agg canvas writes, with their descriptions (``{"png": ...}``)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    return dict(FigureCanvasAgg.get_supported_filetypes())

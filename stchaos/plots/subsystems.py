@@ -12,12 +12,30 @@ import numpy as np
 
 from stchaos.plots.backend import pyplot
 
+#: what a picture of data-based subsystem spectra says under it (docs/extensive-chaos.md, "From data")
+DATA_CAVEAT = ("from data: the unobserved rest of the system acts on each window as noise, which local linear fits "
+               "can turn into\npositive exponents; these are not the subsystem's own exponents (those come from the "
+               "tangent dynamics: stchaos subsystems SCENE)")
+
 
 def plot_subsystems(d: dict, path) -> None:
-    """Two panels against s: positive exponents and the largest exponent, with the fitted lines."""
+    """Two panels against s: positive exponents and the largest exponent, with the fitted lines.
+
+    Spectra from data (every form but ``method == "tangent"``) carry
+    :data:`DATA_CAVEAT` under the panels.
+    """
+    plt = pyplot()
+    fig = subsystems_figure(d)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def subsystems_figure(d: dict):
+    """The figure :func:`plot_subsystems` writes."""
     plt = pyplot()
     s = np.asarray(d["sizes"], dtype=float)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
+    from_data = d.get("method") != "tangent"
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4.1 if from_data else 3.6), constrained_layout=True)
     for ax, key, label in ((axes[0], "n_positive", "positive exponents"),
                            (axes[1], "max_exponent", f"largest exponent ({d['units']})")):
         mean = np.asarray(d[key]["mean"], dtype=float)
@@ -31,9 +49,11 @@ def plot_subsystems(d: dict, path) -> None:
         ax.set_xlabel("subsystem size s (sites)")
         ax.set_ylabel(label)
         ax.legend(fontsize=8)
-    fig.suptitle(f"subsystem spectra: {d['parameters_used']['source']}", fontsize=9)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    fig.suptitle(f"subsystem spectra{' from data' if from_data else ', tangent dynamics'}: "
+                 f"{d['parameters_used']['source']}", fontsize=9)
+    if from_data:
+        fig.supxlabel(DATA_CAVEAT, fontsize=7, color="0.25")
+    return fig
 
 
 def plot_rescaled(d: dict, path) -> None:

@@ -7,7 +7,12 @@ iterate, the orbit diagram), then the largest Lyapunov exponent along the
 same orbit by the lower-tier QR engine (one prebuilt stepper per value; the
 compiled kernels are shared by every value, nothing is recompiled). A run
 whose state becomes non-finite or larger than ``runaway_threshold`` is
-reported as a runaway, never as numbers.
+reported as a runaway, never as numbers. The exponent's error bar is the
+honest one of :func:`analysis.convergence.diagnose` (the larger of batch
+means and blocking), and an exponent counts as positive only when it
+exceeds :data:`analysis.spectrum_measures.POSITIVE_Z` such errors *and* the
+diagnostics trust them: a limit cycle's exponent, whose local exponents
+never decorrelate, is not called positive.
 
 Independently of the orbits, the eigenvalues of the Jacobian at the origin
 (the NumPy ``jacobian_reference``; only when the origin is a fixed point)
@@ -34,6 +39,8 @@ from typing import Callable
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from analysis.convergence import diagnose
+from analysis.spectrum_measures import count_positive
 from solvers.lyapunov import lyapunov_spectrum as _engine
 from solvers.schemes import IntegrationError, make_stepper
 
@@ -72,12 +79,22 @@ class OrbitRecord:
     n_distinct: int  # distinct maxima (clusters); 0 for a fixed point
     final: float | None  # observable at the end of the recording (None for a runaway)
     exponent: float | None
-    stderr: float | None
+    stderr: float | None  # the honest error (analysis.convergence.diagnose)
     detail: str = ""  # for a runaway: when and how
+    trustworthy: bool | None = None  # whether the convergence diagnostics trust the error bar (None: no exponent)
+    reasons: list = field(default_factory=list)  # why not
+
+    @property
+    def positive(self) -> bool | None:
+        """Positive beyond POSITIVE_Z honest errors and trusted (None without an exponent)."""
+        if self.exponent is None:
+            return None
+        return bool(self.trustworthy and count_positive([self.exponent], [self.stderr]) == 1)
 
     def to_dict(self) -> dict:
         return dict(status=self.status, maxima=self.maxima.tolist(), n_distinct=self.n_distinct,
-                    final=self.final, exponent=self.exponent, stderr=self.stderr, detail=self.detail)
+                    final=self.final, exponent=self.exponent, stderr=self.stderr, detail=self.detail,
+                    trustworthy=self.trustworthy, positive=self.positive, reasons=list(self.reasons))
 
 
 @dataclass
@@ -144,6 +161,15 @@ class BifurcationResult:
     def max_exponent_stderr(self) -> list:
         return [None if (b := self._best(i)) is None else b.stderr for i in range(len(self.values))]
 
+    @property
+    def chaotic(self) -> list:
+        """Per value: whether some initial state has a positive, trusted largest exponent (None if none finished)."""
+        out = []
+        for row in self.orbits:
+            done = [o.positive for o in row if o.exponent is not None]
+            out.append(any(done) if done else None)
+        return out
+
     def to_dict(self) -> dict:
         """The JSON object of ``stchaos bifurcation --json``."""
         return {
@@ -160,6 +186,10 @@ class BifurcationResult:
             "max_exponent_stderr": self.max_exponent_stderr,
             "exponents": [[o.exponent for o in row] for row in self.orbits],
             "exponent_stderr": [[o.stderr for o in row] for row in self.orbits],
+            "exponent_trustworthy": [[o.trustworthy for o in row] for row in self.orbits],
+            "exponent_positive": [[o.positive for o in row] for row in self.orbits],
+            "exponent_reasons": [[list(o.reasons) for o in row] for row in self.orbits],
+            "chaotic": self.chaotic,
             "runaway": self.runaway.tolist(),
             "runaway_detail": [[o.detail for o in row if o.status == "runaway"] for row in self.orbits],
             "hopf": [h.to_dict() for h in self.hopf],
@@ -505,5 +535,8 @@ def _orbit(stepper, y, n_transient, n_samples, every, index, threshold, dt, is_m
         if not np.all(np.isfinite(res.state)) or np.max(np.abs(res.state)) > threshold:
             return runaway("exponent", n_transient * dt + n_samples * every * dt + t_lyapunov, f"|state| exceeded {threshold:g}")
         y[:] = res.state
-        exponent, stderr = float(res.exponents[0]), float(res.stderr[0])
+        conv = diagnose(res.local_exponents, res.interval_time, time_keyword="t_lyapunov")
+        exponent, stderr = float(res.exponents[0]), float(conv.stderr[0])
+        return OrbitRecord(status, maxima, n_distinct, float(samples[-1]), exponent, stderr,
+                           trustworthy=conv.trustworthy, reasons=list(conv.reasons))
     return OrbitRecord(status, maxima, n_distinct, float(samples[-1]), exponent, stderr)

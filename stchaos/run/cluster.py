@@ -15,7 +15,7 @@ from stchaos.run.grid import PointTask
 from stchaos.run.measures import Measure, get_measure
 
 #: environment of the embedded cluster's worker processes: one thread for numba and BLAS (on 2 cores, two BLAS
-#: threads per worker beside a second worker slow LAPACK down 6 to 60 times; see DESIGN.md)
+#: threads per worker beside a second worker slow LAPACK down 6 to 60 times; see docs/cost.md, "Threads")
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
               "MKL_NUM_THREADS": "1"}
 

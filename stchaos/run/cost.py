@@ -23,7 +23,7 @@ from stchaos.errors import InputError
 from stchaos.run.regrid import remap_state
 
 #: knobs that are numerics arguments of lyapunov_spectrum (the rest are parameters)
-NUMERICS = {"dt": float, "qr_every": int, "t_total": float, "exponents": int, "scheme": str,
+NUMERICS = {"dt": float, "qr_every": int, "qr_time": float, "t_total": float, "exponents": int, "scheme": str,
             "t_transient": float, "t_align": float}
 #: direction of "finer" for each known knob (+1: larger is finer, -1: smaller is finer)
 FINER = {"dt": -1, "qr_every": -1, "qr_time": -1, "t_total": +1, "exponents": +1, "n": +1, "order": +1,
@@ -53,7 +53,8 @@ def _split(settings: dict):
 
 
 def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, reference="auto", leading: int = 1,
-                  seed: int = 0, progress=None, initial_state=None, **numerics) -> dict:
+                  seed: int = 0, progress=None, initial_state=None, ensemble: int | None = None,
+                  workers: int | None = None, **numerics) -> dict:
     """Error of the ``leading`` exponents against wall time for each knob setting.
 
     Parameters
@@ -72,6 +73,12 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
         long transient to reach, e.g. ``data_samples/kymchaos_state.npy``);
         where a setting changes the grid (``n``) each field is remapped
         conservatively (:func:`stchaos.run.regrid.remap_state`).
+    ensemble : int, optional
+        With ``reference="auto"``: the reference is an ensemble of this many
+        independent members at the finest settings
+        (:func:`stchaos.run.ensemble.ensemble_spectrum`, on ``workers``
+        processes, default the cores), its uncertainty the pooled honest error;
+        without it, one run checked against a second seed.
     **numerics
         Base numerics (dt, t_total, ...); knob values override them.
     """
@@ -114,7 +121,23 @@ def accuracy_cost(target: str, params: dict | None = None, *, knobs: dict, refer
         res = lyapunov_spectrum(target, p, seed=run_seed, initial_state=y0, **n)
         return res, time.perf_counter() - start
 
-    if reference == "auto":
+    if ensemble is not None and reference != "auto":
+        raise InputError("ensemble= makes the automatic reference; it does not apply to a reference file")
+    if reference == "auto" and ensemble is not None:
+        from stchaos.run.ensemble import ensemble_spectrum
+
+        finest = {**base, **{name: _finest(name, values) for name, values in knobs.items()}}
+        p, n = _split(finest)
+        ens = ensemble_spectrum(target, p, members=ensemble, workers=workers, seed=seed,
+                                initial_state=start_state(finest), **n)
+        if ens.exponents.size < leading:
+            raise InputError(f"the reference has {ens.exponents.size} exponents; leading={leading} needs more")
+        ref_lam = ens.exponents[:leading]
+        ref_unc = float(np.max(ens.stderr[:leading]))
+        ref_info = {"kind": f"auto: ensemble of {len(ens.complete)} members at the finest value of every knob",
+                    "settings": finest, "wall_s": ens.wall_s, "check": ens.error_method,
+                    "exponents": ens.exponents.tolist(), "uncertainty": ref_unc}
+    elif reference == "auto":
         finest = {**base, **{name: _finest(name, values) for name, values in knobs.items()}}
         ref, ref_time = run(finest, seed)
         check, _ = run(finest, seed + 1)

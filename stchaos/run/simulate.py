@@ -18,7 +18,7 @@ import numpy as np
 from analysis.resolution import UNDER_RESOLVED
 from solvers.schemes import IntegrationError, make_stepper
 
-from stchaos import storage
+from stchaos import provenance, storage
 from stchaos.errors import InputError
 from stchaos.models.targets import check_initial_state, resolve_target
 from stchaos.results import Simulation
@@ -48,6 +48,8 @@ def _track_resolution(sim, system, frame, t) -> None:
             r["worst"], r["t_worst"] = tail, t
 
 
+@provenance.records_call
+@storage.locks_output("out")
 def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, scheme=None, seed=None,
              out=None, checkpoint_every: float = 10.0, progress=None, initial_state=None,
              resume_frames=None) -> Simulation:
@@ -90,7 +92,7 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
                                           save_every=save_every, seed=seed)
     steps_per_save, save_every, n_saves = settings.steps_per_save, settings.save_every, settings.n_saves
     if out is not None:
-        storage.check_writable(out)
+        storage.check_writable(out, storage.simulation.KIND)
     stepper = make_stepper(settings.scheme, system.kernels, settings.dt)
     rng = np.random.default_rng(settings.seed)
     y = system.initial_state(rng) if initial_state is None else check_initial_state(system, initial_state)
@@ -142,8 +144,50 @@ def simulate(target, params=None, *, t_total=None, save_every=None, dt=None, sch
     return sim
 
 
+#: a suggested step below this fraction of the failed one, or below MIN_STEP, is no remedy: no step would help
+STEP_FLOOR = 1e-6
+MIN_STEP = 1e-9
+#: halvings of a suggested step tried when it fails its check
+HALVINGS = 4
+#: most steps the checks of the suggestions may take together (a check that would need more is not made)
+CHECK_STEPS = 400_000
+
+
+def _runs_through(system, scheme: str, dt: float, y_start, t_start: float, t_end: float) -> tuple[bool, float]:
+    """Whether a run with step ``dt`` from ``y_start`` at ``t_start`` stays finite (and below BLOWUP) to ``t_end``.
+
+    Returns ``(ok, t)``: ``t`` is ``t_end``, or the time the run failed.
+    """
+    stepper = make_stepper(scheme, system.kernels, dt)
+    y = np.array(y_start, dtype=np.float64)
+    steps = int(np.ceil((t_end - t_start) / dt - 1e-9))
+    done = 0
+    chunk = max(1, steps // 20)
+    while done < steps:
+        n = min(chunk, steps - done)
+        completed = stepper.advance(y, n)
+        if completed < n or np.max(np.abs(y)) > BLOWUP:
+            return False, t_start + (done + completed) * dt
+        done += n
+    return True, t_end
+
+
 def _failure(system, stepper, y_start, t_start, settings: SimulationSettings, sim) -> IntegrationError:
-    """Replay the failed save interval step by step to find when and where it broke."""
+    """Replay the failed save interval step by step to find when and where it broke, and say what would do.
+
+    The step suggested is the model's stable-step estimate at the last finite
+    state (:meth:`~stchaos.models.systems.base.System.stable_step`) for an
+    explicit scheme, at most a quarter of ``dt`` for a scheme with implicit
+    parts (whose stiff terms that estimate does not bound) or a model without
+    an estimate. It is then checked: the failed stretch is run again with it,
+    from the start of the failed save interval to one save interval past the
+    failure, and halved (at most :data:`HALVINGS` times) while that fails;
+    the message says which step passed the check and that beyond it the step
+    is an estimate. No step is suggested when none would help: the model
+    says it is ill-posed at the last finite state (``stable_step`` 0), the
+    estimate is below :data:`STEP_FLOOR` of ``dt`` or below :data:`MIN_STEP`
+    (the fields have run away), or no step down to the last halving passes.
+    """
     y = y_start.copy()
     step = 0
     last_ok = y.copy()
@@ -153,21 +197,65 @@ def _failure(system, stepper, y_start, t_start, settings: SimulationSettings, si
             break
         last_ok = y.copy()
         step += 1
-    t_fail = t_start + step * settings.dt
+    dt = settings.dt
+    t_fail = t_start + step * dt
     bad = [name for name, values in system.fields(y).items()
            if not np.all(np.isfinite(values)) or np.max(np.abs(values)) > BLOWUP]
-    estimate = system.stable_step(last_ok)
-    if estimate is None or settings.scheme == "imex":  # implicit stiff parts: the explicit bound does not apply
-        suggestion = settings.dt / 4 if estimate is None else min(estimate, settings.dt / 4)
-    else:
-        suggestion = estimate
     field_text = " and ".join(bad) if bad else "the state"
-    msg = (f"{field_text} stopped being finite at t={t_fail:.6g} with scheme {settings.scheme} and dt={settings.dt:g}; "
-           f"a step of about {suggestion:.2g} would work (dt={suggestion:.2g})"
-           + (", or use the scheme imex" if settings.scheme != "imex" and "imex" in system.schemes else ""))
+    head = f"{field_text} stopped being finite at t={t_fail:.6g} with scheme {settings.scheme} and dt={dt:g}"
+    imex = ", or use the scheme imex" if settings.scheme != "imex" and "imex" in system.schemes else ""
+    estimate = system.stable_step(last_ok)
+    if estimate is not None and estimate == 0:
+        msg = (f"{head}; no step size would help: the model is ill-posed at the last finite state (its shortest "
+               "waves grow fastest, so a smaller step or a finer grid only follows them further); change the "
+               "parameters (or switch back on an effect that was switched off)")
+        return IntegrationError(msg, t_fail, len(sim.times))
+    if estimate is None or settings.scheme == "imex":  # implicit stiff parts: the explicit bound does not apply
+        suggestion = dt / 4 if estimate is None else min(estimate, dt / 4)
+        basis = "a quarter of dt" if estimate is None or estimate >= dt / 4 else "the model's stable-step estimate"
+    else:
+        suggestion, basis = estimate, "the model's stable-step estimate at the last finite state"
+    floor = max(STEP_FLOOR * dt, MIN_STEP)
+    if not suggestion >= floor:
+        msg = (f"{head}; no step size would help: {basis} is about {suggestion:.2g}, below {floor:.2g} "
+               f"({STEP_FLOOR:g} of dt or {MIN_STEP:g}), so the fields run away whatever the step (a property of "
+               f"the model at these parameters, not of the scheme); change the parameters{imex}")
+        return IntegrationError(msg, t_fail, len(sim.times))
+    t_end = t_fail + settings.save_every
+    budget = CHECK_STEPS
+    failures = []
+    trial = suggestion
+    stop = "exhausted"
+    for _ in range(HALVINGS + 1):
+        trial = float(f"{trial:.2g}")  # the step the message names is the step checked
+        need = (t_end - t_start) / trial
+        if trial < floor or need > budget:
+            stop = "floor" if trial < floor else "budget"
+            break
+        budget -= need
+        ok, t_bad = _runs_through(system, settings.scheme, trial, y_start, t_start, t_end)
+        if ok:
+            tried = "" if not failures else (f" ({basis} {suggestion:.2g} failed again at t={failures[0]:.6g}; "
+                                             f"this is {suggestion / trial:g} times smaller)")
+            msg = (f"{head}; dt={trial:.2g} passes that point: checked from t={t_start:.6g} to t={t_end:.6g}"
+                   f"{tried}, from {basis}; beyond the check it is an estimate{imex}")
+            return IntegrationError(msg, t_fail, len(sim.times))
+        failures.append(t_bad)
+        trial /= 2
+    if failures and stop == "budget":  # the checks ran out of budget: say what was found, no more
+        msg = (f"{head}; {basis} dt={suggestion:.2g} failed again at t={failures[0]:.6g}, and steps down to "
+               f"{2 * trial:.2g} did too; an estimate: try dt={trial:.2g}{imex}")
+    elif failures:
+        msg = (f"{head}; no step size would help: steps from {suggestion:.2g} down to {2 * trial:.2g} all fail "
+               f"before t={t_end:.6g} (the blow-up does not shrink with the step: a property of the model at these "
+               f"parameters); change the parameters{imex}")
+    else:  # the check alone would take too long: the suggestion stays an estimate
+        msg = (f"{head}; an estimate (not checked: it would take {need:.3g} steps): dt={suggestion:.2g}, from "
+               f"{basis}{imex}")
     return IntegrationError(msg, t_fail, len(sim.times))
 
 
+@provenance.records_call
 def resume_simulation(path, progress=None, checkpoint_every: float = 10.0) -> Simulation:
     """Continue the simulation whose file is ``path`` from its last frame; the frames equal the uninterrupted run's."""
     data = storage.read_simulation(path)

@@ -28,8 +28,10 @@ import numpy as np
 from analysis.line_fits import linear_fit
 
 from stchaos.errors import InputError
+from stchaos.provenance import records_call
 from stchaos.results import SCALING_MEASURES as MEASURES  # noqa: F401  (the measures fitted against length)
 from stchaos.results import ScalingResult
+from stchaos.storage.lock import locks_output
 
 def _parse_lengths(lengths) -> list[float]:
     if isinstance(lengths, str):
@@ -49,9 +51,11 @@ def _parse_lengths(lengths) -> list[float]:
     return lengths
 
 
+@records_call
+@locks_output("out")
 def size_scaling(target: str, params: dict | None = None, *, lengths, exponents: int | None = None,
                  fraction: float | None = None, progress=None, scheduler=None, workers: int | None = None,
-                 out=None, **numerics) -> ScalingResult:
+                 out=None, ensemble: int | None = None, **numerics) -> ScalingResult:
     """Spectra of ``target`` at each length (fixed grid spacing) and fits against length.
 
     Parameters
@@ -82,6 +86,13 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
         If it exists, it must hold a run with the same settings (lengths may
         differ): its complete lengths are reused, not recomputed, so a rerun
         resumes and more lengths extend it.
+    ensemble : int, optional
+        At every length an ensemble of this many independent members
+        (:func:`stchaos.run.ensemble.ensemble_spectrum`), run on the cluster of
+        ``scheduler``/``workers`` (default: the cores); ``tol`` is then the
+        pooled error to reach (members added up to 4 ``ensemble``). With
+        ``out``, each length's members go to ``<out stem>.L=<length>.members.h5``
+        (resumed member by member).
     **numerics
         dt, t_transient, t_align, t_total, qr_every, seed, tol, scheme.
 
@@ -120,10 +131,14 @@ def size_scaling(target: str, params: dict | None = None, *, lengths, exponents:
             raise InputError(f"{k} exponents asked at length {L:g}, but its tangent dimension is {sys_L.kernels.tangent_dim}")
         plan.append((L, n, sized, k))
     settings = _settings(target, params, exponents, fraction, numerics)
+    if ensemble is not None:
+        settings["ensemble"] = int(ensemble)
     done = _reusable(out, settings, plan) if out is not None else {}
     record = _Record(target, out, settings, done)
     todo = [entry for entry in plan if entry[0] not in done]
-    if scheduler is None and workers is None:
+    if ensemble is not None:
+        _ensembles(target, todo, numerics, ensemble, scheduler, workers, out, progress, record)
+    elif scheduler is None and workers is None:
         _in_process(target, todo, numerics, progress, record)
     else:
         _on_cluster(target, todo, numerics, scheduler, workers, progress, record)
@@ -156,7 +171,7 @@ def _reusable(out, settings, plan) -> dict:
     """The complete lengths of an existing ``out`` file that this run would compute the same way."""
     from stchaos import storage
 
-    storage.check_writable(out)
+    storage.check_writable(out, storage.scaling.KIND)
     if not Path(out).exists():
         return {}
     old, done = storage.read_scaling(out)
@@ -223,6 +238,29 @@ def _in_process(target, plan, numerics, progress, record) -> None:
             res = lyapunov_spectrum(target, sized, exponents=k, progress=stage, **numerics)
         except IntegrationError as err:
             raise record.failed(L, n, err) from None
+        record.add(L, n, res)
+
+
+def members_file(out, L: float) -> Path:
+    """The ensemble file of one length of a scaling run written to ``out``."""
+    out = Path(out)
+    return out.with_name(f"{out.stem}.L={L:g}.members{out.suffix or '.h5'}")
+
+
+def _ensembles(target, plan, numerics, members, scheduler, workers, out, progress, record) -> None:
+    """Each length of ``plan`` by an ensemble of ``members`` members (pooled per length)."""
+    from stchaos.run.ensemble import ensemble_spectrum
+
+    numerics = {k: v for k, v in numerics.items() if v is not None}
+    seed, tol = numerics.pop("seed", None), numerics.pop("tol", None)
+    for L, n, sized, k in plan:
+        stage = (lambda phase, done, total, L=L: progress(f"L={L:g} {phase}", done, total)) if progress else None
+        try:
+            res = ensemble_spectrum(target, sized, members=members, tol=tol, seed=seed, exponents=k,
+                                    workers=workers, scheduler=scheduler, progress=stage,
+                                    out=None if out is None else members_file(out, L), **numerics)
+        except InputError as err:
+            raise InputError(f"length {L:g}: {err}") from None
         record.add(L, n, res)
 
 

@@ -18,7 +18,7 @@ from solvers.lyapunov import LyapunovResult
 from solvers.lyapunov import lyapunov_spectrum as _engine
 from solvers.schemes import IntegrationError, make_stepper
 
-from stchaos import storage
+from stchaos import provenance, storage
 from stchaos.errors import InputError
 from stchaos.models.systems import System
 from stchaos.models.targets import check_initial_state, resolve_target
@@ -26,6 +26,8 @@ from stchaos.results import SpectrumResult
 from stchaos.run.settings import SpectrumSettings
 
 
+@provenance.records_call
+@storage.locks_output("checkpoint_path")
 def lyapunov_spectrum(
     system: str | System,
     params: dict | None = None,
@@ -36,6 +38,7 @@ def lyapunov_spectrum(
     t_align: float | None = None,
     t_total: float | None = None,
     qr_every: int | None = None,
+    qr_time: float | None = None,
     seed: int | None = None,
     tol: float | None = None,
     scheme: str | None = None,
@@ -59,6 +62,8 @@ def lyapunov_spectrum(
         How many leading exponents (default: the system's default).
     dt, t_transient, t_align, t_total, qr_every, scheme :
         Numerics; ``None`` takes the system's defaults (``qr_every`` in steps).
+    qr_time : float, optional
+        The QR interval as a time, rounded to whole steps (instead of ``qr_every``).
     seed : int, optional
         Seeds the initial state and the initial tangent vectors (default:
         the scene's seed, else 0).
@@ -99,7 +104,8 @@ def lyapunov_spectrum(
     system = target.system
     settings = SpectrumSettings.resolve(system, target.numerics, scheme=scheme, dt=dt, exponents=exponents,
                                         t_transient=t_transient, t_align=t_align, t_total=t_total,
-                                        qr_every=qr_every, seed=seed, tol=tol, scene_name=target.scene)
+                                        qr_every=qr_every, qr_time=qr_time, seed=seed, tol=tol,
+                                        scene_name=target.scene)
     num = settings.to_dict()
     rng = np.random.default_rng(settings.seed)
     y0 = system.initial_state(rng)
@@ -114,7 +120,19 @@ def lyapunov_spectrum(
             wall_s=time.perf_counter() - start, status=status, is_map=system.kernels.kind == "map",
             full_spectrum=settings.exponents == system.kernels.tangent_dim and tangent_mask is None,
             resolution=system.resolution(res.state) if finite else {},
+            state_statistics={name: float(np.mean(col)) for name, col in zip(system.field_names, zip(*spreads))}
+            if spreads else {},
         )
+
+    # the fields' spatial spread along the averaging phase (grid systems): the state statistic by which an
+    # ensemble tells regimes apart (stchaos.run.ensemble), recorded after every chunk of the run
+    spreads: list = []
+
+    def observe(state) -> None:
+        if state.phase == "average" and system.spec.grid_fields and np.all(np.isfinite(state.state)):
+            spreads.append([float(np.std(v)) for v in system.fields(state.state).values()])
+        if checkpoint is not None:
+            checkpoint(state)
 
     checkpoint = None
     if checkpoint_path is not None:
@@ -132,7 +150,7 @@ def lyapunov_spectrum(
             res = _engine(
                 stepper, y0, settings.exponents, t_total=settings.t_total, t_transient=settings.t_transient,
                 t_align=settings.t_align, qr_every=settings.qr_every, rng=rng, tol=settings.tol, progress=progress,
-                checkpoint=checkpoint, resume=resume, tangent_mask=tangent_mask,
+                checkpoint=observe, resume=resume, tangent_mask=tangent_mask,
             )
     except IntegrationError as err:
         hint = (
@@ -140,6 +158,8 @@ def lyapunov_spectrum(
             if system.kernels.kind == "flow" else " (the orbit escaped to infinity; try other parameters or seed)"
         )
         partial = None if err.partial is None else wrap(err.partial, f"failed: {err}")
+        if checkpoint is not None:  # the file says failed, not running (a partial spectrum may replace it)
+            storage.mark_failed(checkpoint.path, str(err) + hint)
         raise IntegrationError(str(err) + hint, err.time, err.completed, partial=partial) from None
     except ValueError as err:
         raise InputError(str(err)) from None
@@ -150,7 +170,7 @@ class _Checkpointer:
     """Stores the engine's state into an HDF5 file, at most every ``every`` seconds (atomically)."""
 
     def __init__(self, path, every: float, settings: dict):
-        storage.check_writable(path)
+        storage.check_writable(path, storage.spectrum.KIND)
         self.path, self.every, self.settings = path, float(every), settings
         self.last = -math.inf
 
@@ -161,6 +181,7 @@ class _Checkpointer:
             self.last = now
 
 
+@provenance.records_call
 def resume_spectrum(path, progress=None, checkpoint_every: float = 60.0) -> SpectrumResult:
     """Continue the run whose checkpoint is in ``path``; the result equals the uninterrupted run's."""
     settings, state = storage.read_checkpoint(path)

@@ -57,10 +57,14 @@ def tangent_subsystems(target, params=None, *, sizes=(1, 2, 4, 8, 16), placement
     -------
     dict
         The JSON contract shared with the data-based form: ``sizes``,
-        ``placements``, ``spectra``, ``spectra_stderr``, ``n_positive`` and
-        ``max_exponent`` (each ``{mean, spread, values}``), ``fits``, plus
-        ``rescaled`` (exponent against ``j / s``), ``parameters_used``,
-        ``units``, ``wall_s``.
+        ``placements``, ``spectra``, ``spectra_stderr`` (the honest errors of
+        :func:`analysis.convergence.diagnose`), ``n_positive`` (exponents
+        positive beyond 2 honest errors) and ``max_exponent`` (each ``{mean,
+        spread, values}``), ``fits``, plus ``rescaled`` (exponent against
+        ``j / s``), ``spectra_trustworthy`` (per window: whether the
+        convergence diagnostics trust its error bars), ``warnings`` (one line
+        if some window's are not), ``parameters_used``, ``units``,
+        ``wall_s``.
     """
     from stchaos.models.targets import resolve_target
     from stchaos.run.spectrum import lyapunov_spectrum
@@ -75,11 +79,11 @@ def tangent_subsystems(target, params=None, *, sizes=(1, 2, 4, 8, 16), placement
         windows = {s: window_sites(n_sites, s, placements) for s in sizes}
     except ValueError as err:
         raise InputError(str(err)) from None
-    spectra, errors, npos, lmax, numerics_used = [], [], [], [], None
+    spectra, errors, npos, lmax, numerics_used, trusted, untrusted = [], [], [], [], None, [], []
     total = sum(len(w) for w in windows.values())
     count = 0
     for s in sizes:
-        rows, errs, pos, top = [], [], [], []
+        rows, errs, pos, top, ok = [], [], [], [], []
         for sites in windows[s]:
             k = nf * s if exponents is None else min(int(exponents), nf * s)
             res = lyapunov_spectrum(target, params, exponents=k, initial_state=initial_state,
@@ -88,6 +92,10 @@ def tangent_subsystems(target, params=None, *, sizes=(1, 2, 4, 8, 16), placement
             errs.append(res.stderr.tolist())
             pos.append(count_positive(res.exponents, res.stderr))
             top.append(float(res.exponents[0]))
+            ok.append(res.trustworthy)
+            if not res.trustworthy:
+                why = res.warnings[0] if res.warnings else "no diagnostics"
+                untrusted.append(f"size {s} at site {int(sites[0])}: {why}")
             numerics_used = res.numerics
             count += 1
             if progress:
@@ -96,6 +104,7 @@ def tangent_subsystems(target, params=None, *, sizes=(1, 2, 4, 8, 16), placement
         errors.append(errs)
         npos.append(pos)
         lmax.append(top)
+        trusted.append(ok)
     npos_a, lmax_a = np.array(npos, dtype=float), np.array(lmax)
 
     def summary(a):
@@ -119,6 +128,9 @@ def tangent_subsystems(target, params=None, *, sizes=(1, 2, 4, 8, 16), placement
         "max_exponent": summary(lmax_a),
         "fits": {"n_positive": fit(npos_a), "max_exponent": fit(lmax_a)},
         "rescaled": rescaled,
+        "spectra_trustworthy": trusted,
+        "warnings": ([f"the error bars of {len(untrusted)} of {count} windows are not trustworthy (first: "
+                      f"{untrusted[0]})"] if untrusted else []),
         "parameters_used": {"source": scene_name or system.name, "n_sites": n_sites, "fields": nf,
                             "placements": placements, **(numerics_used or {}), "parameters": system.values},
         "units": "per time unit",

@@ -30,7 +30,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from stchaos import storage
+from stchaos import provenance, storage
 from stchaos.errors import InputError
 from stchaos.run.cluster import PointOutcome, check_cluster, default_workers, run_points
 from stchaos.run.grid import build_points
@@ -101,6 +101,8 @@ def _settings_difference(old: dict, new: dict) -> str:
     return "different settings"
 
 
+@provenance.records_call
+@storage.locks_output("out")
 def sweep(target, vary: dict, params: dict | None = None, measure: Measure | str = "spectrum", scheduler=None,
           workers: int | None = None, *, out, progress=None, on_point=None, on_plan=None,
           retry_failed: bool = False, **numerics) -> SweepResult:
@@ -162,7 +164,7 @@ def sweep(target, vary: dict, params: dict | None = None, measure: Measure | str
     check_cluster(scheduler, workers)
     vary = {str(k): list(v) for k, v in dict(vary).items()}
     tasks = build_points(target, vary, params, measure, numerics)
-    storage.check_writable(out)
+    storage.check_writable(out, storage.sweep.KIND)
     numerics = {k: v for k, v in numerics.items() if v is not None}
     settings = {"target": str(target), "measure": measure.name, "vary": list(vary),
                 "params": {k: str(v) for k, v in (params or {}).items()},

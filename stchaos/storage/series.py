@@ -4,8 +4,11 @@ Every reader returns a :class:`Series`: the numbers, the sampling interval
 with where it came from, and a description of what was read. Problems with
 the file (missing, unreadable, a missing column or dataset, non-numeric
 values, inconsistent time stamps) raise :class:`~stchaos.errors.InputError`
-with one line saying what is wrong and what would do. The numbers are not
-judged here (NaN, constant series, length): the estimators check those.
+with one line saying what is wrong and what would do: among them a text
+file whose rows do not all have the header's number of cells (the line is
+named), a header with no rows, and complex values (the estimators take real
+series; no part is dropped silently). The numbers are not judged here (NaN,
+constant series, length): the estimators check those.
 
 Sampling interval, first found wins: ``--dt``; an attribute ``dt`` (or
 ``sampling_interval``) of the HDF5 dataset, then of the file root; the root
@@ -22,6 +25,7 @@ Layout of a ``stchaos simulate`` file (a field reader default)::
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -198,6 +202,9 @@ def read_text(path, column=None, dt=None, *, multi: bool = False) -> Series:
         cols = _pick_columns(column, names, n_cols, path)
         if len(cols) > 1 and not multi:
             raise InputError(f"this estimator takes one column, got {len(cols)} ({column}); give one with column=")
+    n_rows = _check_rows(path, delim, n_cols, header)
+    if n_rows == 0:
+        raise InputError(f"{path.name} has a header but no rows of numbers")
     use = cols + ([time_cols[0]] if time_cols else [])
     try:
         table = np.loadtxt(path, delimiter=delim, skiprows=_header_rows(path) if header else 0, usecols=use,
@@ -220,6 +227,32 @@ def read_text(path, column=None, dt=None, *, multi: bool = False) -> Series:
         dt_v, dt_src = None, "none (exponents per sample)"
     data = data[:, 0] if (len(cols) == 1 and not multi) else data
     return Series(data=data, dt=dt_v, dt_source=dt_src, source=f"{path} column(s) {', '.join(label)}", names=label)
+
+
+def _check_rows(path: Path, delim, n_cols: int, header: bool) -> int:
+    """The number of data rows; InputError at the first row whose number of cells is not ``n_cols``.
+
+    Blank lines and ``#`` comments are skipped, as ``numpy.loadtxt`` does;
+    the first row that is not one is the header (when ``header``) or data.
+    """
+    rows = 0
+    first = True
+    with open(path, encoding="utf-8") as fh:
+        for number, line in enumerate(fh, 1):
+            text = line.split("#", 1)[0]
+            if not text.strip():
+                continue
+            if first and header:
+                first = False
+                continue
+            first = False
+            cells = text.count(delim) + 1 if delim else len(text.split())
+            if cells != n_cols:
+                what = "the header" if header else "the first row"
+                raise InputError(f"{path.name} line {number} has {cells} cell{'s' * (cells != 1)}, {what} has "
+                                 f"{n_cols}; give every row the same columns")
+            rows += 1
+    return rows
 
 
 def _header_rows(path: Path) -> int:
@@ -266,6 +299,9 @@ def read_npy(path, column=None, dt=None, *, multi: bool = False) -> Series:
         arr = np.load(path, allow_pickle=False)
     except (ValueError, OSError) as err:
         raise InputError(f"cannot read {path} as a .npy array: {str(err).splitlines()[0]}") from None
+    if np.iscomplexobj(arr):
+        raise InputError(f"{path.name} holds complex values ({arr.dtype}); the estimators take real series: save "
+                         "the real part, the imaginary part or the modulus (np.real, np.imag, np.abs) as its own array")
     if not np.issubdtype(arr.dtype, np.number) and arr.dtype != np.bool_:
         raise InputError(f"{path.name} holds {arr.dtype} values, not numbers; save a numeric array")
     arr, label = _select_columns(arr, column, multi, path, path.name, "array", str,
@@ -279,13 +315,20 @@ def read_npy(path, column=None, dt=None, *, multi: bool = False) -> Series:
 # --- hdf5 ------------------------------------------------------------------------------------
 
 
+@contextlib.contextmanager
 def _open_h5(path: Path):
     import h5py
 
     try:
-        return h5py.File(path, "r")
+        f = h5py.File(path, "r")
     except OSError as err:
         raise InputError(f"cannot open {path} as HDF5: {str(err).splitlines()[0]}") from None
+    try:
+        with f:
+            yield f
+    except OSError as err:  # the header read, the data did not
+        raise InputError(f"{path} is damaged and cannot be read ({str(err).splitlines()[0]}); "
+                         "use an intact copy") from None
 
 
 def _datasets(f) -> list:
@@ -343,6 +386,9 @@ def _h5_dataset(f, path: Path, dataset):
         raise InputError(f"{path.name} has no dataset {dataset!r}; datasets: {shown}")
     if not isinstance(obj, h5py.Dataset):
         raise InputError(f"{dataset!r} in {path.name} is a group, not a dataset; give the path of a dataset")
+    if obj.dtype.kind == "c":
+        raise InputError(f"dataset {dataset!r} in {path.name} holds complex values ({obj.dtype}); the estimators "
+                         "take real series: store the real part, the imaginary part or the modulus as a dataset")
     if obj.dtype.kind not in "biuf":
         raise InputError(f"dataset {dataset!r} in {path.name} holds {obj.dtype} values, not numbers")
     return obj

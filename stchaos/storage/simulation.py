@@ -1,20 +1,25 @@
-"""Simulation files (``stchaos simulate --out``), readable with plain h5py.
+"""Simulation files (``stchaos simulate --out``): netCDF-4, readable with plain h5py and xarray.
 
-Layout::
+Layout (conventions: :mod:`stchaos.storage.netcdf`)::
 
-    /                       attrs: kind="simulation", system, scene, status,
-                                   save_every, wall_s, stchaos_version, created,
+    /                       attrs: kind="simulation", system, scene (left out without one), status,
+                                   save_every, wall_s, created,
                                    field_names (the fields' dataset names, in state order),
                                    settings_json (how to rebuild the run, for resuming),
                                    resolution_json (grid systems: per field, from
                                    which time its grid resolved it and the largest
                                    share of its variance at the grid's shortest
-                                   wavelengths after that; analysis.resolution)
-    /parameters, /numerics  attrs: every setting
-    /t                      (n_saved,)     times of the frames
-    /x                      (n,)           cell centres
-    /<field>                (n_saved, n)   one dataset per field, named as the system names it
+                                   wavelengths after that; analysis.resolution),
+                                   parameter_<name> and numerics_<name> (one per entry),
+                                   provenance (provenance_json, stchaos_version, git_commit, command)
+    /parameters, /numerics  attrs: every setting (None entries left out)
+    /t                      (n_saved,)     coordinate: times of the frames
+    /x                      (n,)           coordinate: cell centres
+    /<field>                (t, x)         one variable per field, named as the system names it
                                            (elastomer: /eps, /rho; one unnamed field: /u)
+
+``xarray.open_dataset(path, engine="h5netcdf")`` shows the coordinates ``t``
+and ``x`` and one data variable per field.
 """
 
 from __future__ import annotations
@@ -26,49 +31,59 @@ import numpy as np
 
 from stchaos.errors import InputError
 from stchaos.results import Simulation
-from stchaos.storage.atomic import atomic_path, h5_attr, now, open_hdf5, write_settings
+from stchaos.storage.atomic import atomic_path, check_writable, now, open_hdf5
+from stchaos.storage.netcdf import (dimension, dumps, read_attrs, set_attrs, variable, write_provenance,
+                                    write_settings)
+
+KIND = "simulation"
+
+
+def write_simulation_group(g, sim: Simulation) -> None:
+    """The simulation layout (module docstring) in the h5py group ``g`` (a file's root or a point's group)."""
+    set_attrs(g, {"kind": KIND, "system": sim.system, "scene": sim.scene, "status": sim.status,
+                  "save_every": sim.numerics["save_every"], "wall_s": sim.wall_s,
+                  "settings_json": json.dumps(sim.settings, allow_nan=False) if sim.settings else None,
+                  "resolution_json": dumps(sim.resolution) if sim.resolution else None,
+                  "field_names": list(sim.field_names), "created": now()})
+    write_settings(g, sim.parameters, sim.numerics)
+    t = dimension(g, "t", np.asarray(sim.times, dtype=float), "time", "time of the saved frame")
+    x = dimension(g, "x", np.asarray(sim.x, dtype=float), "length", "position of the grid cell's centre")
+    for name, data in sim.fields().items():
+        variable(g, name, data, (t, x), "1", f"field {name} of {sim.system}", compression="gzip", chunks=True)
 
 
 def write_simulation(path, sim: Simulation) -> Path:
-    """Write a :class:`~stchaos.results.Simulation` to ``path`` (atomically)."""
+    """Write a :class:`~stchaos.results.Simulation` to ``path`` (atomically).
+
+    An existing file at ``path`` is replaced only if it is a simulation file;
+    anything else is refused.
+    """
     import h5py
 
-    from stchaos import __version__
-
     path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        f.attrs["kind"] = "simulation"
-        f.attrs["system"] = sim.system
-        f.attrs["scene"] = h5_attr(sim.scene)
-        f.attrs["status"] = sim.status
-        f.attrs["save_every"] = sim.numerics["save_every"]
-        f.attrs["wall_s"] = sim.wall_s
-        if sim.settings:
-            f.attrs["settings_json"] = json.dumps(sim.settings)
-        if sim.resolution:
-            f.attrs["resolution_json"] = json.dumps(sim.resolution, allow_nan=False)
-        f.attrs["field_names"] = list(sim.field_names)
-        f.attrs["stchaos_version"] = __version__
-        f.attrs["created"] = now()
-        write_settings(f, sim.parameters, sim.numerics)
-        f.create_dataset("t", data=np.asarray(sim.times)).attrs["units"] = "time"
-        f.create_dataset("x", data=sim.x).attrs["units"] = "length"
-        for name, data in sim.fields().items():
-            f.create_dataset(name, data=data, compression="gzip", chunks=True)
+    check_writable(path, KIND)
+    with atomic_path(path) as tmp, h5py.File(tmp, "w", track_order=True) as f:
+        write_simulation_group(f, sim)
+        write_provenance(f)
     return path
 
 
 def read_simulation(path) -> dict:
-    """Read a simulation file: ``{"t", "x", fields..., "attrs", "parameters"}``."""
+    """Read a simulation file: ``{"t", "x", fields..., "attrs", "parameters"}``.
+
+    ``attrs`` and ``parameters`` are the attributes as Python values
+    (:func:`stchaos.storage.netcdf.read_value`: booleans as ``bool``, a
+    missing value of an older file as None).
+    """
     import h5py
 
     path = Path(path)
     with open_hdf5(path) as f:
-        if f.attrs.get("kind") != "simulation":
+        if f.attrs.get("kind") != KIND:
             raise InputError(f"{path} is not a simulation file written by 'stchaos simulate'")
         out = {name: f[name][()] for name in f if isinstance(f[name], h5py.Dataset)}
-        out["attrs"] = dict(f.attrs)
-        out["parameters"] = dict(f["parameters"].attrs)
+        out["attrs"] = read_attrs(f.attrs)
+        out["parameters"] = read_attrs(f["parameters"].attrs)
     return out
 
 

@@ -1,32 +1,40 @@
 """Sweep files (``stchaos sweep --out``): one group per grid point, added as points finish.
 
-Layout of a sweep file::
+Layout of a sweep file (netCDF-4 groups; conventions: :mod:`stchaos.storage.netcdf`)::
 
     /                       attrs: kind="sweep", sweep_json (target, measure, --set values, numerics, the
-                                   varied names), stchaos_version, created, updated
+                                   varied names), created, updated, provenance (provenance_json,
+                                   stchaos_version, git_commit, command: of the run that last added points)
     /<name>=<value>,...     one group per point, e.g. "rho=28,sigma=10"; attrs: status ("complete" or
                             "failed: <message>"), point_json (the varied values), wall_s, one attribute per
-                            varied value; below it the layout of a ``stchaos spectrum --out`` file (its root
-                            attributes, summary_json included, on the group) or of a ``stchaos simulate
-                            --out`` file; a point that failed before computing anything holds attributes only.
+                            varied value; below it the layout of a ``stchaos spectrum --out`` file
+                            (:func:`~stchaos.storage.spectrum.write_spectrum_group`: its root attributes,
+                            summary_json included, on the group) or of a ``stchaos simulate --out`` file
+                            (:func:`~stchaos.storage.simulation.write_simulation_group`); a point that failed
+                            before computing anything holds attributes only.
+
+``xarray.open_dataset(path, engine="h5netcdf", group="rho=28")`` opens one
+point as a dataset (``xarray.open_datatree`` all of them).
 """
 
 from __future__ import annotations
 
 import json
-import tempfile
 from pathlib import Path
 
 from stchaos.errors import InputError
-from stchaos.storage.atomic import atomic_path, h5_attr, now
-from stchaos.storage.simulation import write_simulation
-from stchaos.storage.spectrum import write_spectrum
+from stchaos.storage.atomic import atomic_path, check_writable, now, open_hdf5
+from stchaos.storage.netcdf import read_value, set_attrs, write_provenance
+from stchaos.storage.simulation import write_simulation_group
+from stchaos.storage.spectrum import write_spectrum_group
 
+KIND = "sweep"
 
 #: point-group attributes written by :func:`write_sweep_points`; a varied name equal to one of these is kept in
 #: point_json only
 SWEEP_POINT_ATTRS = ("status", "point_json", "wall_s", "kind", "system", "scene", "summary_json", "save_every",
-                     "settings_json", "stchaos_version", "created", "field_names", "resolution_json")
+                     "settings_json", "created", "field_names", "resolution_json", "convergence_json",
+                     "warnings_json")
 
 
 def write_sweep_points(path, settings: dict, points, layout: str) -> Path:
@@ -47,9 +55,9 @@ def write_sweep_points(path, settings: dict, points, layout: str) -> Path:
         varied values), and a :class:`~stchaos.results.SpectrumResult` or
         :class:`~stchaos.results.Simulation` (or None: attributes only).
     layout : {"spectrum", "simulate"}
-        Which writer lays out the results:
-        :func:`~stchaos.storage.spectrum.write_spectrum` or
-        :func:`~stchaos.storage.simulation.write_simulation`.
+        Which layout the point's group holds:
+        :func:`~stchaos.storage.spectrum.write_spectrum_group` or
+        :func:`~stchaos.storage.simulation.write_simulation_group`.
 
     Returns
     -------
@@ -57,32 +65,24 @@ def write_sweep_points(path, settings: dict, points, layout: str) -> Path:
     """
     import h5py
 
-    from stchaos import __version__
-
     path = Path(path)
-    writer = {"spectrum": write_spectrum, "simulate": write_simulation}[layout]
+    writer = {"spectrum": write_spectrum_group, "simulate": write_simulation_group}[layout]
+    check_writable(path, KIND)
     exists = path.is_file()
-    with atomic_path(path, copy_existing=True) as tmp, tempfile.TemporaryDirectory(prefix="stchaos-sweep-") as scratch, \
-            h5py.File(tmp, "a" if exists else "w") as f:
+    with atomic_path(path, copy_existing=True) as tmp, h5py.File(tmp, "a" if exists else "w", track_order=True) as f:
         if not exists:
-            f.attrs["kind"] = "sweep"
+            f.attrs["kind"] = KIND
             f.attrs["created"] = now()
-        f.attrs["sweep_json"] = json.dumps(settings)
-        f.attrs["stchaos_version"] = __version__
+        f.attrs["sweep_json"] = json.dumps(settings, allow_nan=False)
         f.attrs["updated"] = now()
+        write_provenance(f)
         for name, attrs, result in points:
             if name in f:
                 del f[name]
-            if result is None:
-                group = f.create_group(name)
-            else:
-                single = writer(Path(scratch) / "point.h5", result)
-                with h5py.File(single, "r") as src:
-                    f.copy(src["/"], f, name=name)
-                single.unlink()
-                group = f[name]
-            for key, value in attrs.items():
-                group.attrs[key] = h5_attr(value)
+            group = f.create_group(name, track_order=True)
+            if result is not None:
+                writer(group, result)
+            set_attrs(group, attrs)
     return path
 
 
@@ -98,12 +98,8 @@ def read_sweep(path) -> tuple[dict | None, dict]:
     path = Path(path)
     if not path.exists():
         return None, {}
-    try:
-        f = h5py.File(path, "r")
-    except OSError:
-        raise InputError(f"{path} exists and is not a readable HDF5 file; choose another output file") from None
-    with f:
-        if f.attrs.get("kind") != "sweep" or "sweep_json" not in f.attrs:
+    with open_hdf5(path) as f:
+        if f.attrs.get("kind") != KIND or "sweep_json" not in f.attrs:
             raise InputError(f"{path} exists and is not a sweep file written by 'stchaos sweep'; choose another output file")
         settings = json.loads(f.attrs["sweep_json"])
         points = {}
@@ -113,7 +109,7 @@ def read_sweep(path) -> tuple[dict | None, dict]:
             exps = group["exponents"][()] if isinstance(group.get("exponents"), h5py.Dataset) else None
             points[name] = {
                 "values": json.loads(group.attrs["point_json"]),
-                "status": str(group.attrs.get("status", "unknown")),
+                "status": str(read_value(group.attrs.get("status", "unknown"))),
                 "wall_s": float(group.attrs.get("wall_s", float("nan"))),
                 "max_exponent": float(exps[0]) if exps is not None and exps.size else None,
             }

@@ -1,6 +1,6 @@
 """Exponents from data: Rosenstein, Kantz, local-linear spectra; accuracy on the project's own series.
 
-Reference values: REFERENCES.md, Hénon row (Sprott: 0.41922 per iteration)
+Reference values: docs/references.md, Hénon row (Sprott: 0.41922 per iteration)
 and Lorenz-63 row (Sprott: 0.9056, 0, -14.5723 per time unit). The series
 are data_samples/henon_x.npy (5000 iterations) and
 data_samples/lorenz63_xyz.csv (20 000 samples at dt = 0.01), made by
@@ -24,8 +24,8 @@ from analysis.spectrum_measures import kaplan_yorke_dimension
 from analysis.validation import DataError
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
-HENON_L1 = 0.41922  # REFERENCES.md, Hénon row
-LORENZ = (0.9056, 0.0, -14.5723)  # REFERENCES.md, Lorenz-63 row
+HENON_L1 = 0.41922  # docs/references.md, Hénon row
+LORENZ = (0.9056, 0.0, -14.5723)  # docs/references.md, Lorenz-63 row
 DT = 0.01
 
 
@@ -54,9 +54,11 @@ def test_henon_largest_exponent(henon, method):
 
 @pytest.mark.parametrize("method", [rosenstein, kantz])
 def test_lorenz_largest_exponent(lorenz, method):
-    res = method(lorenz[:, 0], dt=DT)
+    # Kantz's systematic part (5 more estimates on 20 000 samples, 12 s) is left out here: it is the shared
+    # machinery of analysis.divergence_curve, tested through Rosenstein and tests/analysis/test_chaos_test.py
+    res = method(lorenz[:, 0], dt=DT) if method is rosenstein else method(lorenz[:, 0], dt=DT, systematic=False)
     assert abs(res.exponent - LORENZ[0]) < 0.1
-    assert 0 < res.uncertainty < 0.1
+    assert 0 < res.uncertainty_statistical <= res.uncertainty < 0.1
     p = res.parameters
     for key in ("dim", "delay", "theiler", "horizon", "fit_region"):
         assert key in p and f"{key}_choice" in p
@@ -65,7 +67,7 @@ def test_lorenz_largest_exponent(lorenz, method):
 
 def test_lorenz_spectrum_from_three_variables(lorenz):
     # a finely sampled flow: a tangent map over 10 samples (0.1 time units, the QR interval of the
-    # project's own Lorenz-63 default) and small neighbourhoods (README: the trade-off, measured)
+    # project's own Lorenz-63 default) and small neighbourhoods (docs/estimators.md: the trade-off, measured)
     res = lyapunov_spectrum_from_data(lorenz, dt=DT, step=10, neighbours=8)
     lam = res.exponents
     assert abs(lam[0] - LORENZ[0]) < 0.1

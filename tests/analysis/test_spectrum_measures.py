@@ -7,7 +7,7 @@ from analysis.spectrum_measures import count_positive, kaplan_yorke_dimension, k
 
 
 def test_kaplan_yorke_lorenz63_reference():
-    # REFERENCES.md (Sprott): exponents 0.9056, 0, -14.5723 give D_KY = 2.06215
+    # docs/references.md (Sprott): exponents 0.9056, 0, -14.5723 give D_KY = 2.06215
     assert kaplan_yorke_dimension([0.9056, 0.0, -14.5723]) == pytest.approx(2.06215, abs=1e-5)
 
 

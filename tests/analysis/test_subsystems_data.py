@@ -13,7 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
-from analysis.subsystems import min_length, subsystem_spectra, window_sites
+from analysis.subsystems import min_length, subsystem_spectra, subsystems_chaos_test, window_sites
 from analysis.validation import DataError
 from stchaos.cli import main
 
@@ -38,7 +38,7 @@ def field():
 
 
 def simulation_file(path, rho, save_every=1.0):
-    """A file in the layout 'stchaos simulate' writes (README / stchaos.storage.write_simulation)."""
+    """A file in the layout 'stchaos simulate' writes (docs/files.md / stchaos.storage.write_simulation)."""
     n_t, n = rho.shape
     with h5py.File(path, "w") as f:
         f.attrs.update(kind="simulation", system="elastomer", scene="synthetic", status="complete",
@@ -96,8 +96,9 @@ def test_subsystem_errors(field):
 def test_cli_on_a_simulation_file(tmp_path, capsys, field):
     path = simulation_file(tmp_path / "sim.h5", field, save_every=0.5)
     png = tmp_path / "scaling.png"
+    # the chaos test of windows of 16 sites costs 10 s; it is tested below on smaller ones
     assert main(["subsystems", str(path), "--sizes", ",".join(map(str, SIZES)), "--placements", "2",
-                 "--plot", str(png), "--json"]) == 0
+                 "--plot", str(png), "--json", "--no-chaos-test"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["sizes"] == SIZES
     assert [len(s[0]) for s in d["spectra"]] == SIZES and all(len(s) == 2 for s in d["spectra"])
@@ -108,8 +109,29 @@ def test_cli_on_a_simulation_file(tmp_path, capsys, field):
     assert d["fits"]["n_positive"]["slope"] > 0
     p = d["parameters_used"]
     assert p["dt"] == 0.5 and p["dt_source"] == "root attribute 'save_every'" and p["source"].endswith(":/rho")
-    assert d["units"] == "per time unit"
+    assert d["units"] == "per time unit" and d["chaos_test"] is None
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_chaos_test_of_the_largest_windows(field):
+    res = subsystem_spectra(field[:1500], [1, 2], placements=2)
+    t = subsystems_chaos_test(field[:1500], res, seed=0)
+    assert t.verdict == "chaotic" and t.surrogate_method == "multivariate IAAFT"
+    assert "2 groups" in t.statistic["name"] and t.p_value == pytest.approx(1 / 40)
+    # a field of independent noise: positive "exponents" from the fits, but no verdict of chaos
+    noise = np.random.default_rng(3).standard_normal((1500, 32))
+    res = subsystem_spectra(noise, [1, 2], placements=2)
+    t = subsystems_chaos_test(noise, res, seed=0)
+    assert res.n_positive.max() > 0 and t.verdict == "not distinguishable from linear noise"
+
+
+def test_cli_states_the_verdict_first(tmp_path, capsys, field):
+    path = simulation_file(tmp_path / "sim.h5", field[:1500], save_every=0.5)
+    assert main(["subsystems", str(path), "--sizes", "1,2", "--placements", "2"]) == 0
+    assert capsys.readouterr().out.startswith("verdict: chaotic")
+    assert main(["subsystems", str(path), "--sizes", "1", "--surrogates", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--surrogates 0" in err
 
 
 def test_cli_any_dataset_and_table(tmp_path, capsys, field):

@@ -91,7 +91,8 @@ def test_spectrum_warns_when_the_grid_does_not_resolve_the_final_state(capsys):
     assert main(["spectrum", "ks", "--exponents", "2", "--t-total", "100", "--t-transient", "50", "--json"]) == 0
     captured = capsys.readouterr()
     d = json.loads(captured.out)
-    assert set(d["resolution"]) == {"u"} and d["resolution"]["u"] < 1e-3 and "warning" not in captured.err
+    assert set(d["resolution"]) == {"u"} and d["resolution"]["u"] < 1e-3
+    assert "not resolved by the grid" not in captured.err  # (T = 100 is short: convergence warnings, no grid one)
     assert main(["spectrum", "lorenz63", "--t-total", "100", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["resolution"] == {}
 

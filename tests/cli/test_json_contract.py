@@ -1,8 +1,8 @@
-"""The ``--json`` output of every command: the public contract (README, "--json output (a public contract)").
+"""The ``--json`` output of every command: the public contract (docs/json.md).
 
 Every command of :data:`stchaos.cli.commands.COMMANDS` runs once, at the cheapest settings that exercise it
 (module-scoped: the cases share one directory and one run each), and its output is checked against the key sets
-written below as literal data: they are the pin. Change them only together with the README.
+written below as literal data: they are the pin. Change them only together with docs/json.md (tests/test_docs.py checks it).
 
 Where a command has two forms whose keys differ (estimate's three methods, subsystems from data or from the
 tangent dynamics, sweep's two measures) each form is a case of its own. ``plot`` has no ``--json``: its case
@@ -36,11 +36,13 @@ CASES = {
     "scenes": ("scenes", ["scenes", "--json"]),
     "spectrum": ("spectrum", ["spectrum", "lorenz63", "--t-total", "20", "--t-transient", "1", "--t-align", "1",
                               "--json", "--quiet"]),
+    "spectrum --ensemble": ("spectrum", ["spectrum", "henon", "--ensemble", "2", "--workers", "1", "--t-total", "500",
+                                         "--json", "--quiet"]),
     "simulate": ("simulate", ["simulate", "ks", "--set", "n=32", "--t-total", "25", "--save-every", "0.25",
                               "--out", "{dir}/ks.h5", "--json", "--quiet"]),
     "plot": ("plot", ["plot", "{dir}/ks.h5", "--kind", "snapshot", "-o", "{dir}/snapshot.png"]),
     "bifurcation": ("bifurcation", ["bifurcation", "galerkin1", "--vary", "zeta1=9:9.5:0.5", "--t-transient", "1",
-                                    "--t-record", "0.5", "--t-lyapunov", "0.5", "--initial", "1", "--json", "--quiet"]),
+                                    "--t-record", "0.5", "--t-lyapunov", "0.5", "--n-initial", "1", "--json", "--quiet"]),
     "estimate": ("estimate", ["estimate", "{dir}/series.csv", "--json"]),
     "estimate --method kantz": ("estimate", ["estimate", "{dir}/series.csv", "--method", "kantz", "--json"]),
     "estimate --method spectrum": ("estimate", ["estimate", "{dir}/series.csv", "--method", "spectrum", "--dim", "1",
@@ -77,13 +79,20 @@ NO_JSON = {"plot"}  # commands without --json
 
 SPECTRUM_KEYS = {"system", "parameters", "exponents", "stderr", "n_positive", "kaplan_yorke_dimension", "ks_entropy",
                  "sum_check", "t_total", "wall_s", "units", "error_method", "stop_reason", "n_intervals", "numerics",
-                 "status", "resolution"}
+                 "status", "resolution", "convergence", "qr_interval_check", "warnings"}
+CONVERGENCE = {"trustworthy", "reasons", "error_method", "n_intervals", "interval_time", "min_independent",
+               "regime_level", "min_blocks", "exponents"}
+CONVERGENCE_EXPONENT = {"index", "stderr", "error_method", "batch_stderr", "blocking_stderr", "plateau_reached",
+                        "plateau_level", "plateau_blocks", "blocking_bound", "tau_int", "tau_int_time",
+                        "tau_int_window", "decorrelation_time", "decorrelated", "n_independent", "halves_z",
+                        "change_points"}
+QR_INTERVAL_CHECK = {"spread_per_interval", "limit", "ok", "suggested_qr_time"}
 SPECTRUM_NUMERICS = {"scheme", "dt", "qr_every", "t_transient", "t_align", "t_total", "exponents", "tangent_dim",
                      "tangent_space", "seed", "tol", "scene"}
 LINEAR_FIT = {"slope", "slope_stderr", "intercept", "intercept_stderr", "r2", "n"}
 MEAN_SPREAD = {"mean", "spread", "values"}
 TANGENT_SUBSYSTEMS = {"method", "sizes", "placements", "spectra", "spectra_stderr", "n_positive", "max_exponent",
-                      "fits", "rescaled", "parameters_used", "units", "wall_s"}
+                      "fits", "rescaled", "spectra_trustworthy", "warnings", "parameters_used", "units", "wall_s"}
 TANGENT_SUBSYSTEMS_USED = {"source", "n_sites", "fields", "placements", "scheme", "dt", "qr_every", "t_transient",
                            "t_align", "t_total", "exponents", "tangent_dim", "tangent_space", "seed", "tol", "scene",
                            "parameters"}
@@ -95,11 +104,23 @@ RE_IM = {"re", "im"}
 SWEEP_KEYS = {"target", "measure", "out", "vary", "n_points", "computed", "skipped", "n_failed", "scheduler",
               "workers", "wall_s", "points"}
 ROSENSTEIN_KANTZ = {"method", "max_exponent", "uncertainty", "fit_region", "fit_r2", "saturated", "parameters_used",
-                    "n_points", "wall_s", "units"}
+                    "n_points", "wall_s", "units", "uncertainty_statistical", "uncertainty_systematic", "systematic",
+                    "interval", "estimate_error", "warnings", "chaos_test"}
+CHAOS_TEST = {"verdict", "reason", "p_value", "n_surrogates", "alpha", "statistic", "surrogate_method",
+              "surrogate_statistics", "exponent_interval", "surrogates", "wall_s", "warnings"}
+CHAOS_TEST_STATISTIC = {"name", "value", "dim", "delay", "horizon", "neighbours", "theiler", "n_references",
+                        "embedding_choice"}
+CHAOS_TEST_SURROGATES = {"end_matched", "max_iterations", "max_spectrum_mismatch", "seed"}
+SYSTEMATIC = {"systematic": {"fit_region", "embedding"},
+              "systematic.fit_region": {"regions", "exponents", "rms_deviation"},
+              "systematic.embedding": {"alternatives", "rms_deviation"}}
+CHAOS_TEST_KEYS = {"chaos_test": CHAOS_TEST, "chaos_test.statistic": CHAOS_TEST_STATISTIC,
+                   "chaos_test.surrogates": CHAOS_TEST_SURROGATES}
 
 KEYS = {
     "systems": {
-        "*": {"description", "kind", "parameters", "schemes"},
+        "*": {"description", "kind", "parameters", "schemes", "numerics"},
+        "*.numerics": {"scheme", "dt", "t_transient", "t_align", "t_total", "qr_time", "exponents"},
     },
     "scenes": {
         "*": {"description", "system", "parameters", "numerics"},
@@ -107,9 +128,25 @@ KEYS = {
     "spectrum": {
         "": SPECTRUM_KEYS,
         "parameters": {"sigma", "rho", "beta"},
-        "sum_check": {"exponent_sum", "mean_divergence", "difference"},
+        "sum_check": {"exponent_sum", "mean_divergence", "difference", "ok"},
         "numerics": SPECTRUM_NUMERICS,
         "resolution": set(),
+        "convergence": CONVERGENCE,
+        "convergence.exponents[]": CONVERGENCE_EXPONENT,
+        "qr_interval_check": QR_INTERVAL_CHECK,
+    },
+    "spectrum --ensemble": {
+        "": SPECTRUM_KEYS | {"ensemble"},
+        "parameters": {"a", "b"},
+        "sum_check": {"exponent_sum", "mean_divergence", "difference", "ok"},
+        "numerics": SPECTRUM_NUMERICS,
+        "resolution": set(),
+        "qr_interval_check": QR_INTERVAL_CHECK,
+        "ensemble": {"n_members", "n_failed", "members", "batch_stderr", "spread_stderr", "chi2", "chi2_dof",
+                     "chi2_p", "chi2_level", "regimes", "regime_rule"},
+        "ensemble.members[]": {"index", "seed", "status", "regime", "trustworthy", "exponents", "stderr", "t_total",
+                               "wall_s", "regime_features", "reused"},
+        "ensemble.regimes[]": {"name", "n_members", "members", "exponents", "stderr", "features"},
     },
     "simulate": {
         "": {"out", "system", "scene", "status", "n_frames", "t_final", "wall_s", "numerics", "fields", "resolution"},
@@ -121,9 +158,9 @@ KEYS = {
     },
     "bifurcation": {
         "": {"system", "parameter", "observable", "values", "parameters", "maxima", "n_distinct_maxima", "status",
-             "final", "max_exponent", "max_exponent_stderr", "exponents", "exponent_stderr", "runaway",
-             "runaway_detail", "hopf", "real_crossings", "origin_fixed_point", "origin_leading_real", "numerics",
-             "wall_s"},
+             "final", "max_exponent", "max_exponent_stderr", "exponents", "exponent_stderr", "exponent_trustworthy",
+             "exponent_positive", "exponent_reasons", "chaotic", "runaway", "runaway_detail", "hopf",
+             "real_crossings", "origin_fixed_point", "origin_leading_real", "numerics", "wall_s"},
         "hopf[]": {"value", "period", "frequency", "direction", "unstable_below", "unstable_above"},
         "numerics": {"scheme", "dt", "t_transient", "t_record", "t_lyapunov", "qr_every", "sample_every",
                      "n_initial", "seed", "init_scale", "continuation", "runaway_threshold", "maxima_kept",
@@ -134,6 +171,8 @@ KEYS = {
         "parameters_used": {"dim", "delay", "channels", "dim_choice", "delay_choice", "theiler", "theiler_choice",
                             "horizon", "horizon_choice", "fit_region", "fit_region_choice", "dt", "n_batches", "norm",
                             "plateau_level", "dt_source", "source"},
+        **SYSTEMATIC,
+        **CHAOS_TEST_KEYS,
     },
     "estimate --method kantz": {
         "": ROSENSTEIN_KANTZ,
@@ -141,17 +180,25 @@ KEYS = {
                             "eps", "eps_choice", "max_neighbours", "mean_neighbours", "n_reference", "horizon",
                             "horizon_choice", "fit_region", "fit_region_choice", "dt", "n_batches", "norm",
                             "plateau_level", "dt_source", "source"},
+        **SYSTEMATIC,
+        "systematic": {"fit_region", "embedding", "eps"},
+        "systematic.eps": {"alternatives", "rms_deviation"},
+        **CHAOS_TEST_KEYS,
     },
     "estimate --method spectrum": {
         "": {"method", "max_exponent", "exponents", "uncertainty", "exponents_uncertainty", "n_positive",
-             "kaplan_yorke_dimension", "fit_rms", "parameters_used", "n_points", "wall_s", "units"},
+             "kaplan_yorke_dimension", "fit_rms", "parameters_used", "n_points", "wall_s", "units", "interval",
+             "estimate_error", "warnings", "chaos_test"},
         "parameters_used": {"dim", "delay", "channels", "dim_choice", "delay_choice", "state_dim", "step",
-                            "neighbours", "neighbours_choice", "theiler", "align", "align_choice", "n_steps",
-                            "n_batches", "dt", "norm", "channels_scaled_to_unit_variance", "dt_source", "source"},
+                            "step_choice", "neighbours", "neighbours_choice", "theiler", "align", "align_choice",
+                            "n_steps", "n_batches", "dt", "norm", "channels_scaled_to_unit_variance", "dt_source",
+                            "source"},
+        **CHAOS_TEST_KEYS,
     },
     "subsystems": {
         "": {"sizes", "placements", "spectra", "spectra_stderr", "n_positive", "max_exponent", "fits",
-             "parameters_used", "units", "n_points", "wall_s"},
+             "parameters_used", "units", "n_points", "wall_s", "chaos_test"},
+        **CHAOS_TEST_KEYS,
         "n_positive": MEAN_SPREAD,
         "max_exponent": MEAN_SPREAD,
         "fits": {"n_positive", "max_exponent"},
@@ -180,8 +227,10 @@ KEYS = {
     },
     "reproduce": {
         "": {"scene", "parameters", "t_total", "t_skip", "simulation", "subsystems_data", "subsystems_tangent",
-             "spectrum", "files", "wall_s"},
+             "spectrum", "files", "wall_s", "provenance"},
         "parameters": ELASTOMER_PARAMETERS,
+        "provenance": {"stchaos_version", "git_commit", "git_dirty", "python", "numpy", "numba", "h5py", "scipy",
+                       "command"},
         "simulation": {"file", "frames", "save_every"},
         "subsystems_data": {"method", "field", "sizes", "spectra", "n_positive", "max_exponent", "fits", "units",
                             "parameters_used"},
@@ -457,6 +506,11 @@ def test_estimate(runs, case):
     assert _is_int(d["n_points"]) and d["n_points"] == 3000
     assert d["units"] == "per sample"  # the CSV has no time column
     assert d["parameters_used"]["dt_source"].startswith("none")
+    t = d["chaos_test"]
+    assert t["verdict"] == "chaotic" and t["p_value"] == pytest.approx(1 / 40) and t["n_surrogates"] == 39
+    assert len(_floats(t["surrogate_statistics"])) == 39 and t["statistic"]["value"] < min(t["surrogate_statistics"])
+    lo, hi = d["interval"]
+    assert lo < d["max_exponent"] < hi and t["exponent_interval"] == d["interval"] and d["estimate_error"] is None
     if method == "spectrum":
         assert d["exponents"] == _floats(d["exponents"], 1) and d["exponents"][0] == d["max_exponent"]
         _floats(d["exponents_uncertainty"], 1)
@@ -465,6 +519,7 @@ def test_estimate(runs, case):
         a, b = d["fit_region"]
         assert _is_int(a) and _is_int(b) and a < b
         assert isinstance(d["saturated"], bool) and 0 < d["fit_r2"] <= 1
+        assert d["uncertainty"] == pytest.approx(math.hypot(d["uncertainty_statistical"], d["uncertainty_systematic"]))
 
 
 def test_subsystems_from_data(runs):

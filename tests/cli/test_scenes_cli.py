@@ -71,7 +71,7 @@ def test_simulate_writes_fields_and_plot_draws_them(tmp_path, capsys):
 
 
 def test_forced_explicit_step_stops_with_time_field_and_step(tmp_path):
-    """MODEL.md: RK4 at dt = 1e-3 blows up in kymchaos (L = 30, n = 256) at t of about 8."""
+    """docs/model.md: RK4 at dt = 1e-3 blows up in kymchaos (L = 30, n = 256) at t of about 8."""
     out = tmp_path / "blow.h5"
     proc = _run("simulate", "kymchaos", "--scheme", "rk4", "--dt", "1e-3", "--t-total", "30",
                 "--out", str(out), "--quiet", timeout=600)
@@ -92,7 +92,7 @@ def test_killed_simulation_resumes_to_the_uninterrupted_frames(tmp_path):
     assert main(["simulate", *args, "--out", str(whole), "--quiet"]) == 0
     part = tmp_path / "part.h5"
     proc = subprocess.Popen([sys.executable, "-m", "stchaos", "simulate", *args, "--out", str(part),
-                             "--checkpoint-every", "0", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                             "--checkpoint-every", "0.001", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 300
     while time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
@@ -117,7 +117,7 @@ def test_killed_simulation_resumes_to_the_uninterrupted_frames(tmp_path):
 def test_killed_run_leaves_a_readable_file(tmp_path):
     out = tmp_path / "killed.h5"
     proc = subprocess.Popen([sys.executable, "-m", "stchaos", "simulate", "kymchaos", "--set", "n=64",
-                             "--t-total", "5000", "--save-every", "0.5", "--checkpoint-every", "0",
+                             "--t-total", "5000", "--save-every", "0.5", "--checkpoint-every", "0.001",
                              "--out", str(out), "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 300
     while time.time() < deadline:

@@ -4,7 +4,7 @@ The discrete dispersion relation against the eigenvalues of the model's own
 tangent operator; continuum against discrete as dx -> 0; each phase class
 from a parameter set built so that the class follows analytically; an
 exceptional point built from a vanishing discriminant; the CLI's user errors.
-References: ../shared/MODEL.md ("Exact properties to test against").
+References: docs/model.md ("Exact properties to test against").
 """
 
 import itertools

@@ -173,7 +173,7 @@ def test_under_resolved_pulse_is_a_blinking_peak_not_a_travelling_pulse():
     """What the pulse parameters give at n = 128, second order, dt = 1e-3 (the scene's first numerics): no pulse.
 
     The myosin peak appears, travels and fades again with a period of about
-    1.5 in a co-moving frame (the "blinking peak" of the README), so the
+    1.5 in a co-moving frame (the "blinking peak" of docs/phase-diagrams.md), so the
     shape residual is of order one and the class is oscillatory (the
     spectrum is skipped here for time; the benchmark's
     ``exponents = 1, T = 150`` run gave lambda1 = 0.013 +- 0.008, below the
@@ -196,18 +196,22 @@ def test_pulse_scene_is_a_travelling_pulse():
     assert f["shape_residual"] < THRESHOLDS.shape and f["position_rms_cells"] < 0.2
 
 
-def test_kymchaos_state_is_chaotic():
-    """From the chaotic state of data_samples/ (order 4, n = 256): lambda1 > 2 errors and the floor.
+def test_kymchaos_state_is_chaotic_only_with_trusted_error_bars():
+    """From the chaotic state of data_samples/ (order 4, n = 256): lambda1 > 2 errors and the floor, but T = 200.
 
     dt = 4e-3 (twice the scene's step; lambda1 0.106 there against 0.093 at
     2e-3 over T = 150, within the error bars) and T = 200 keep this under a
-    minute: shorter averaging leaves lambda1 within two errors of zero.
+    minute. lambda1's local exponents decorrelate over about 20 time units,
+    so T = 200 holds only about 10 independent stretches: the convergence
+    diagnostics do not trust the error bar and rule 4 does not call it
+    chaotic (it did before they existed); the reason says so.
     """
     state = np.load(ROOT / "data_samples" / "kymchaos_state.npy")
     res = measure_phase("kymchaos", initial_state=state, dt=4e-3, t_total=10.0, t_window=10.0, t_spectrum=200.0)
-    assert (res.phase, res.rule) == ("chaotic", 4), res.reason
     lyap = res.lyapunov
     assert lyap["exponent"] > 2 * lyap["stderr"] and lyap["exponent"] > linear_growth_floor(10.0, 200.0)
+    assert lyap["trustworthy"] is False and any("independent samples" in r for r in lyap["convergence_reasons"])
+    assert res.phase != "chaotic" and "error bar not trustworthy" in res.reason
 
 
 def test_runaway_compression_is_a_collapse_class_not_a_crash():

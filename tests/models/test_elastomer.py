@@ -1,7 +1,7 @@
 """The renewable active elastomer: exact tangent for every effect combination, effects that
 vanish with their coefficient, conservation, the discrete dispersion relation, grid convergence.
 
-Exact properties from ../shared/MODEL.md ("Exact properties to test against").
+Exact properties from docs/model.md ("Exact properties to test against").
 """
 
 import itertools
@@ -149,7 +149,7 @@ def test_myosin_integral_conserved_without_turnover(bc, rng):
 
 
 def _dispersion(values):
-    """MODEL.md's M(q) with q^2 replaced by the discrete symbol, every real Fourier mode
+    """docs/model.md's M(q) with q^2 replaced by the discrete symbol, every real Fourier mode
     (closed form, written independently of the kernels: stchaos.elastomer.linear_stability)."""
     return discrete_dispersion(values).eigenvalues()
 

@@ -3,7 +3,7 @@
 Transcription: both systems equal an independent numerical Galerkin projection
 of the reduced PDE they truncate; the one-mode system is the two-mode system
 restricted to eps2 = rho2 = 0; the linear parts agree and are compared with
-MODEL.md's M(q). Dynamics: the paper's one-mode claims (source paper,
+docs/model.md's M(q). Dynamics: the paper's one-mode claims (source paper,
 Sect. IV), in short robust versions.
 """
 
@@ -121,7 +121,7 @@ def test_linear_parts_agree_and_the_modes_decouple(rng):
 
 
 def _model_md_matrix(v, q, *, viscous=True, exact_saturation=True, unbinding_slope=None):
-    """MODEL.md's M(q) at eps = 0, rho = rho0 = 1/k, with switches for the paper's conventions."""
+    """docs/model.md's M(q) at eps = 0, rho = rho0 = 1/k, with switches for the paper's conventions."""
     rho0 = 1 / v["k"]
     if exact_saturation:
         A = v["B"] - v["c"] ** 2 - v["c"] * v["chi1"] * v["zeta1"] * rho0 / (1 + v["zeta2"] * rho0)
@@ -136,11 +136,11 @@ def _model_md_matrix(v, q, *, viscous=True, exact_saturation=True, unbinding_slo
 
 @pytest.mark.parametrize("mode", [1, 2])
 def test_linear_part_against_model_md(mode, rng):
-    """What the comparison with MODEL.md's M(q) at q = 2 pi n finds (README: "Galerkin mode truncations").
+    """What the comparison with docs/model.md's M(q) at q = 2 pi n finds (docs/galerkin.md).
 
     The truncation's linear part is M(q) without the viscous factor (h -> q^2),
     with the saturation to first order in zeta2, and with unbinding slope
-    alpha (1 + alpha) where MODEL.md has alpha. With those three conventions
+    alpha (1 + alpha) where docs/model.md has alpha. With those three conventions
     it agrees entry by entry. With only the first two, only the rho-eps entry
     differs, by exactly -alpha^2.
     """
@@ -199,13 +199,13 @@ def test_one_mode_hopf_point_matches_the_closed_form():
     assert hopf[0].value == pytest.approx(z_hopf, rel=1e-8)
     assert hopf[0].period == pytest.approx(2 * np.pi / np.sqrt(det), rel=1e-6)
     assert hopf[0].direction == "loses stability"
-    assert 9.2 < hopf[0].value < 9.35 and 0.078 < hopf[0].period < 0.080  # README's numbers
+    assert 9.2 < hopf[0].value < 9.35 and 0.078 < hopf[0].period < 0.080  # docs/galerkin.md's numbers
 
 
 def test_one_mode_stable_origin_then_bounded_oscillation_then_contracted_fixed_point():
     """zeta1 = 9 (below the Hopf point 9.276): back to the origin; 9.5: a bounded
     oscillation about it, one maximum per period, period close to the onset
-    period; 30: a contracted fixed point |eps1| ~ 7.5 (README: galerkin1)."""
+    period; 30: a contracted fixed point |eps1| ~ 7.5 (docs/galerkin.md, one mode)."""
     res = bifurcation_diagram("galerkin1", "zeta1", [9.0, 9.5, 30.0], n_initial=2, t_transient=15.0,
                               t_record=2.0, t_lyapunov=0.0, seed=3)
     below, above, high = res.orbits
@@ -225,7 +225,7 @@ def test_one_mode_stable_origin_then_bounded_oscillation_then_contracted_fixed_p
 
 
 # --------------------------------------------------------------------------
-# the two-mode system (Appendix A): what we find (README: "Galerkin mode truncations")
+# the two-mode system (Appendix A): what we find (docs/galerkin.md)
 
 
 def test_two_mode_origin_has_two_hopf_points():

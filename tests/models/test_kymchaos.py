@@ -2,7 +2,7 @@
 
 Starts from data_samples/kymchaos_state.npy, the state at t = 1100 of
 `stchaos simulate kymchaos` (seed 0), past the merging of domains after which
-the dynamics is chaotic (MODEL.md, "Where it gets hard").
+the dynamics is chaotic (docs/model.md, "Where it gets hard").
 """
 
 import json

@@ -94,7 +94,7 @@ def test_threshold_runaway_and_user_errors():
 def test_cli_json_contract_and_plot(tmp_path, capsys):
     png = tmp_path / "g1.png"
     assert main(["bifurcation", "galerkin1", "--vary", "zeta1=9:9.5:0.5", "--t-transient", "10", "--t-record", "1",
-                 "--t-lyapunov", "2", "--initial", "2", "--observable", "rho1", "--json", "--plot", str(png)]) == 0
+                 "--t-lyapunov", "2", "--n-initial", "2", "--observable", "rho1", "--json", "--plot", str(png)]) == 0
     d = json.loads(capsys.readouterr().out)
     assert JSON_KEYS <= set(d)
     assert d["system"] == "galerkin1" and d["parameter"] == "zeta1" and d["observable"] == "rho1"
@@ -108,7 +108,7 @@ def test_cli_json_contract_and_plot(tmp_path, capsys):
 
 def test_cli_human_readable(capsys):
     assert main(["bifurcation", "galerkin1", "--vary", "zeta1=9:9.5:0.5", "--t-transient", "2", "--t-record", "0.5",
-                 "--t-lyapunov", "0", "--initial", "1"]) == 0
+                 "--t-lyapunov", "0", "--n-initial", "1"]) == 0
     text = capsys.readouterr().out
     assert "Hopf point of the origin: zeta1 = 9.27" in text and "period at onset" in text
 

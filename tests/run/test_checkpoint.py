@@ -27,7 +27,7 @@ def _checkpoint_phase(path):
 def test_killed_spectrum_resumes_to_the_uninterrupted_result(tmp_path):
     out = tmp_path / "run.h5"
     proc = subprocess.Popen([sys.executable, "-m", "stchaos", "spectrum", *ARGS, "--out", str(out),
-                             "--checkpoint-every", "0", "--quiet"],
+                             "--checkpoint-every", "0.001", "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 300
     seen = None

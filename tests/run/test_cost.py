@@ -32,7 +32,7 @@ def test_digits():
 
 def test_cost_table_against_a_loaded_reference(tmp_path):
     ref = tmp_path / "ref.json"
-    ref.write_text(json.dumps({"exponents": [0.9056, 0.0, -14.5723]}))  # Sprott (REFERENCES.md)
+    ref.write_text(json.dumps({"exponents": [0.9056, 0.0, -14.5723]}))  # Sprott (docs/references.md)
     d = accuracy_cost("lorenz63", knobs={"dt": [0.02, 0.01], "t_total": [200.0, 400.0]}, reference=str(ref),
                       t_total=200.0, leading=3)
     assert [r["knob"] for r in d["rows"]] == ["dt", "dt", "t_total", "t_total"]
@@ -64,7 +64,7 @@ def test_user_errors(args, fragment, capsys):
 
 def test_a_setting_that_blows_up_is_a_row_not_the_end(tmp_path):
     ref = tmp_path / "ref.json"
-    ref.write_text(json.dumps({"exponents": [0.9056]}))  # Sprott (REFERENCES.md)
+    ref.write_text(json.dumps({"exponents": [0.9056]}))  # Sprott (docs/references.md)
     # RK4 at dt 0.5 leaves Lorenz-63's attractor for infinity within a few steps
     d = accuracy_cost("lorenz63", knobs={"dt": [0.01, 0.5]}, reference=str(ref), t_total=100.0)
     good, bad = d["rows"]
@@ -84,7 +84,7 @@ def test_runs_start_from_a_given_state_remapped_to_each_grid(tmp_path):
     from stchaos.models.targets import resolve_target
 
     ref = tmp_path / "ref.json"
-    ref.write_text(json.dumps({"exponents": [0.048]}))  # KS L = 22 (REFERENCES.md)
+    ref.write_text(json.dumps({"exponents": [0.048]}))  # KS L = 22 (docs/references.md)
     system = resolve_target("ks", {"length": 22.0, "n": 64}).system
     y0 = system.initial_state(np.random.default_rng(0))
     d = accuracy_cost("ks", {"length": 22.0, "n": 64}, knobs={"n": [32, 64]}, reference=str(ref),

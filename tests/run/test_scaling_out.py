@@ -30,7 +30,7 @@ def test_out_file_then_resume_and_extend(tmp_path, capsys):
     first = _strict_json(capsys.readouterr().out)  # two lengths: the fit has no error bars (None, not NaN)
     assert first["fits"]["ks_entropy"]["slope_stderr"] is None and first["reused"] == []
     with h5py.File(out, "r") as f:
-        assert f.attrs["status"] == "complete" and sorted(f) == ["L=16", "L=22"]
+        assert f.attrs["status"] == "complete" and sorted(g for g in f if g.startswith("L=")) == ["L=16", "L=22"]
         np.testing.assert_array_equal(f["L=22/exponents"][()], first["exponents"][1])
     # extend to a third length: 16 and 22 are read back, not recomputed; 28 equals a run of its own
     assert main(["scaling", "ks", "--lengths", "16,22,28", *RUN, "--out", str(out), "--json"]) == 0
@@ -42,7 +42,8 @@ def test_out_file_then_resume_and_extend(tmp_path, capsys):
     np.testing.assert_array_equal(second["exponents"][2], alone.spectra[1].exponents)
     assert second["fits"]["ks_entropy"]["slope_stderr"] is not None
     with h5py.File(out, "r") as f:
-        assert sorted(f) == ["L=16", "L=22", "L=28"] and f.attrs["status"] == "complete"
+        assert sorted(g for g in f if g.startswith("L=")) == ["L=16", "L=22", "L=28"]
+        assert f.attrs["status"] == "complete" and list(f["length"][()]) == [16.0, 22.0, 28.0]
 
 
 def test_out_file_of_other_settings_is_refused(tmp_path, capsys):
@@ -58,7 +59,7 @@ def test_out_file_of_other_settings_is_refused(tmp_path, capsys):
     assert out.read_bytes() == before
     with pytest.raises(InputError, match="same to 6 significant digits"):
         size_scaling("ks", lengths=[100.0001, 100.0002], **KW)
-    with pytest.raises(InputError, match="not a file written by 'stchaos scaling'"):
+    with pytest.raises(InputError, match="not one written by 'stchaos scaling'"):
         other = tmp_path / "other.h5"
         with h5py.File(other, "w") as f:
             f.attrs["kind"] = "simulation"

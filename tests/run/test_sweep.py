@@ -124,7 +124,7 @@ def test_cli_refuses_a_file_of_another_sweep(tmp_path, capsys, monkeypatch):
     assert out.read_bytes() == before
     (tmp_path / "plain.h5").write_text("not hdf5")
     assert cli.main(["sweep", "lorenz63", "--vary", "rho=1,2", "--out", str(tmp_path / "plain.h5")]) == 2
-    assert "not a readable HDF5 file" in capsys.readouterr().err
+    assert "not an stchaos HDF5 file" in capsys.readouterr().err
 
 
 # --- (2) interrupted and rerun: only the unfinished point is computed ----------------------------------------

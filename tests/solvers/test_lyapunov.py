@@ -1,6 +1,6 @@
 """The QR engine against exact exponents and published reference values.
 
-Reference values: ../shared/REFERENCES.md (Sprott's tables for Lorenz-63, Rössler
+Reference values: docs/references.md (Sprott's tables for Lorenz-63, Rössler
 and Hénon; Cvitanović, Davidchack & Siminos 2010 for Kuramoto–Sivashinsky at
 L = 22; Karimi & Paul 2010 for Lorenz-96).
 """

@@ -1,5 +1,5 @@
 """Steppers: the tangent step is the derivative of the state step; compiled steppers
-against NumPy references. The observed orders are in test_convergence.py."""
+against NumPy references. The observed orders are in test_time_order.py."""
 
 import numpy as np
 import pytest

@@ -2,7 +2,8 @@
 
 import json
 
-from stchaos.cli.common import Progress, finite_float, parse_set
+from stchaos.cli.common import (INITIAL_HELP, INITIAL_METAVAR, NUMERICS_DEFAULT, Progress, finite_float, integer,
+                                parse_set, seed_number)
 
 
 def register(sub):
@@ -12,24 +13,32 @@ def register(sub):
                                    "with the Pareto front.")
     p.add_argument("target", help="system or scene")
     p.add_argument("--knob", action="append", required=True, metavar="NAME=V1,V2,...",
-                   help="dt, n, order, scheme, qr_every, t_total, exponents, or any parameter (repeatable)")
+                   help="dt, n, order, scheme, qr_time (a time) or qr_every (steps), t_total, exponents, or any "
+                        "parameter (repeatable)")
     p.add_argument("--reference", default="auto", metavar="auto|FILE.json",
                    help="auto: the finest value of every knob (checked with a second seed); or a JSON file "
                         "with 'exponents' (e.g. from stchaos spectrum --json)")
-    p.add_argument("--leading", type=int, default=1, metavar="K", help="exponents the error covers (default 1)")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="base parameter or numerics entry")
-    p.add_argument("--dt", type=finite_float)
-    p.add_argument("--t-total", type=finite_float, metavar="T")
-    p.add_argument("--t-transient", type=finite_float, metavar="T")
-    p.add_argument("--t-align", type=finite_float, metavar="T")
-    p.add_argument("--exponents", type=int)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--initial", metavar="FILE",
-                   help="every run starts from the last frame of a simulation file (or a .npy state), "
-                        "remapped conservatively where a knob changes n")
-    p.add_argument("--plot", metavar="FILE.png", help="error against time with the Pareto front")
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--ensemble", type=integer, metavar="N",
+                   help="with --reference auto: the reference is an ensemble of N independent members at the finest "
+                        "settings, its uncertainty the pooled honest error (default: one run checked with a "
+                        "second seed)")
+    p.add_argument("--workers", type=integer, metavar="W",
+                   help="with --ensemble: worker processes of the embedded dask cluster (default: the cores)")
+    p.add_argument("--leading", type=integer, default=1, metavar="K", help="exponents the error covers (default 1)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="base parameter or numerics entry (repeatable; default: none)")
+    p.add_argument("--dt", type=finite_float, help=f"base time step {NUMERICS_DEFAULT}")
+    p.add_argument("--t-total", type=finite_float, metavar="T", help=f"base averaging time {NUMERICS_DEFAULT}")
+    p.add_argument("--t-transient", type=finite_float, metavar="T", help=f"base state transient {NUMERICS_DEFAULT}")
+    p.add_argument("--t-align", type=finite_float, metavar="T", help=f"base tangent transient {NUMERICS_DEFAULT}")
+    p.add_argument("--exponents", type=integer, metavar="K", help=f"base number of exponents {NUMERICS_DEFAULT}")
+    p.add_argument("--seed", type=seed_number, default=0, help="seed (>= 0) of every run (default 0)")
+    p.add_argument("--initial", metavar=INITIAL_METAVAR,
+                   help=INITIAL_HELP.replace("start from", "every run starts from") + "; remapped conservatively "
+                        "where a knob changes n")
+    p.add_argument("--plot", metavar="FILE.png", help="error against time with the Pareto front (default: no picture)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
@@ -47,7 +56,7 @@ def run(args) -> int:
         d = accuracy_cost(args.target, parse_set(args.set), knobs=knobs, reference=args.reference,
                           leading=args.leading, seed=args.seed, progress=progress, dt=args.dt,
                           t_total=args.t_total, t_transient=args.t_transient, t_align=args.t_align,
-                          exponents=args.exponents,
+                          exponents=args.exponents, ensemble=args.ensemble, workers=args.workers,
                           initial_state=storage.last_state(args.initial) if args.initial else None)
     finally:
         progress.close()

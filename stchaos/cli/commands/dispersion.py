@@ -3,23 +3,24 @@
 import json
 
 from stchaos.errors import InputError
-from stchaos.cli.common import finite_float, parse_set
+from stchaos.cli.common import finite_float, integer, parse_set
 
 
 def register(sub):
     p = sub.add_parser(
         "dispersion", help="linear stability of an elastomer scene: lambda(q), phase class, exceptional points",
         description="Growth rates lambda+-(q) of the homogeneous state eps = 0, rho = 1/k of an elastomer scene "
-                    "(MODEL.md's M(q), with the effects the scene switches off removed), for the continuum and for "
+                    "(docs/model.md's M(q), with the effects the scene switches off removed), for the continuum and for "
                     "the modes of the scene's grid; the phase class (i)-(v) of the scene (its grid modes); the "
                     "angle between M's eigenvectors and its zeros, the exceptional points.")
     p.add_argument("scene", help="elastomer scene name or .toml path (see 'stchaos scenes'), or 'elastomer'")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable; default: none)")
     p.add_argument("--q-max", type=finite_float, metavar="Q",
                    help="end of the continuum's q range (default: the smaller of 10 and the grid's pi/dx)")
-    p.add_argument("--points", type=int, default=2001, metavar="N",
+    p.add_argument("--points", type=integer, default=2001, metavar="N",
                    help="points of the continuum's q grid (default 2001)")
-    p.add_argument("--plot", metavar="FILE.png", help="write Re, Im lambda and the eigenvector angle against q")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="write Re, Im lambda and the eigenvector angle against q (default: no picture)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run)
 

@@ -13,7 +13,7 @@ finished points stay in the file and a rerun skips them).
 import json
 import sys
 
-from stchaos.cli.common import Progress, add_grid_arguments, finite_float, parse_set
+from stchaos.cli.common import Progress, add_grid_arguments, finite_float, integer, parse_set, seed_number
 
 
 def register(sub):
@@ -27,11 +27,12 @@ def register(sub):
     p.add_argument("target", help="elastomer scene name or .toml path (see 'stchaos scenes')")
     add_grid_arguments(p, "a parameter and its values, STOP included when on the grid; repeat for a grid over "
                           "several (the first varies slowest and is the x axis of --plot)")
-    p.add_argument("--plot", metavar="FILE.png", help="draw the diagram (one or two varied parameters)")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="draw the diagram (one or two varied parameters; default: no picture)")
     p.add_argument("--reclassify", action="store_true",
                    help="classify the stored points again with the current rules (from their stored windows and "
                         "exponents, no new simulation)")
-    p.add_argument("--title", help="title of the --plot picture")
+    p.add_argument("--title", help="title of the --plot picture (default: the scene and the number of points)")
     p.add_argument("--t-total", type=finite_float, metavar="T",
                    help="simulated time, window included (default: the scene's t_transient + the window)")
     p.add_argument("--t-window", type=finite_float, metavar="T", help="classified final part of the run (default 20)")
@@ -39,8 +40,8 @@ def register(sub):
                    help="frame interval in the window (default 0.05)")
     p.add_argument("--dt", type=finite_float, help="time step (default: the scene's)")
     p.add_argument("--scheme", help="time stepper (default: the scene's)")
-    p.add_argument("--seed", type=int, help="seed of the initial noise (default: the scene's)")
-    p.add_argument("--exponents", type=int, metavar="K",
+    p.add_argument("--seed", type=seed_number, help="seed of the initial noise (default: the scene's)")
+    p.add_argument("--exponents", type=integer, metavar="K",
                    help="Lyapunov exponents for time-dependent states (default 1; 0: no spectrum)")
     p.add_argument("--t-align", type=finite_float, metavar="T", help="spectrum: tangent alignment time (default 10)")
     p.add_argument("--t-spectrum", type=finite_float, metavar="T", help="spectrum: averaging time (default 150)")

@@ -2,7 +2,7 @@
 
 import json
 
-from stchaos.cli.common import Progress, finite_float, parse_set, subsystem_sizes
+from stchaos.cli.common import Progress, finite_float, integer, parse_set, subsystem_sizes
 
 
 def register(sub):
@@ -13,18 +13,21 @@ def register(sub):
                                    "and summary.json.")
     p.add_argument("scene", help="scene name or .toml path")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a parameter or numerics entry (repeatable; default: none)")
     p.add_argument("--t-total", type=finite_float, default=600.0, metavar="T", help="simulated time (default 600)")
     p.add_argument("--t-skip", type=finite_float, default=200.0, metavar="T", help="transient left out (default 200)")
-    p.add_argument("--sizes", type=subsystem_sizes, default=[1, 2, 4, 8, 16], metavar="S1,S2,...")
-    p.add_argument("--placements", type=int, default=2, metavar="P")
+    p.add_argument("--sizes", type=subsystem_sizes, default=[1, 2, 4, 8, 16], metavar="S1,S2,...",
+                   help="subsystem sizes in sites")
+    p.add_argument("--placements", type=integer, default=2, metavar="P", help="windows per size")
     p.add_argument("--field", default="rho", help="field for the data-based spectra (default rho)")
     p.add_argument("--window-time", type=finite_float, default=100.0, metavar="T",
                    help="averaging time of each tangent subsystem (default 100)")
-    p.add_argument("--exponents", type=int, default=16, metavar="K", help="exponents of the full spectrum")
-    p.add_argument("--spectrum-time", type=finite_float, default=300.0, metavar="T")
+    p.add_argument("--exponents", type=integer, default=16, metavar="K", help="exponents of the full spectrum")
+    p.add_argument("--spectrum-time", type=finite_float, default=300.0, metavar="T",
+                   help="averaging time of the full spectrum")
     p.add_argument("--json", action="store_true", help="print the summary")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 

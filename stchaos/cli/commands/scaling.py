@@ -3,7 +3,8 @@
 import json
 import sys
 
-from stchaos.cli.common import Progress, finite_float, parse_set
+from stchaos.cli.common import (NUMERICS_DEFAULT, Progress, add_qr_arguments, finite_float, integer, parse_set,
+                                seed_number)
 
 
 def register(sub):
@@ -14,20 +15,32 @@ def register(sub):
     p.add_argument("target", help="scene or system with parameters length and n (e.g. ks, kymchaos)")
     p.add_argument("--lengths", required=True, metavar="L1,L2,...", help="system lengths")
     group = p.add_mutually_exclusive_group(required=True)
-    group.add_argument("--exponents", type=int, metavar="K", help="K exponents at every length")
-    group.add_argument("--fraction", type=finite_float, metavar="F", help="leading fraction F of the tangent dimension")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
-    p.add_argument("--dt", type=finite_float)
-    p.add_argument("--t-transient", type=finite_float, metavar="T")
-    p.add_argument("--t-align", type=finite_float, metavar="T")
-    p.add_argument("--t-total", type=finite_float, metavar="T")
-    p.add_argument("--seed", type=int)
-    p.add_argument("--workers", type=int, metavar="N", help="run the lengths on a local dask cluster of N workers")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="run the lengths on an existing dask cluster")
-    p.add_argument("--plot", metavar="FILE.png", help="fits and density collapse")
+    group.add_argument("--exponents", type=integer, metavar="K",
+                       help="K exponents at every length (required: this or --fraction)")
+    group.add_argument("--fraction", type=finite_float, metavar="F",
+                       help="leading fraction F of the tangent dimension (required: this or --exponents)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a parameter or numerics entry (repeatable; default: none)")
+    p.add_argument("--dt", type=finite_float, help=f"time step {NUMERICS_DEFAULT}")
+    p.add_argument("--t-transient", type=finite_float, metavar="T", help=f"state transient {NUMERICS_DEFAULT}")
+    p.add_argument("--t-align", type=finite_float, metavar="T", help=f"tangent transient {NUMERICS_DEFAULT}")
+    p.add_argument("--t-total", type=finite_float, metavar="T", help=f"averaging time {NUMERICS_DEFAULT}")
+    add_qr_arguments(p)
+    p.add_argument("--seed", type=seed_number, help="seed (>= 0) of every length's run (default: the scene's, else 0)")
+    p.add_argument("--workers", type=integer, metavar="N",
+                   help="run the lengths on a local dask cluster of N workers (default: one after another, here)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the lengths on an existing dask cluster (default: one after another, here)")
+    p.add_argument("--ensemble", type=integer, metavar="N",
+                   help="at every length an ensemble of N independent members (seeds SEED..SEED+N-1), pooled with an "
+                        "error that sees them all, run on --workers/--scheduler (default: one run per length)")
+    p.add_argument("--tol", type=finite_float, metavar="X",
+                   help="with --ensemble: add members (up to 4 N) until every pooled error is <= X (default: none)")
+    p.add_argument("--plot", metavar="FILE.png", help="fits and density collapse (default: no picture)")
     p.add_argument("--out", metavar="FILE.h5",
                    help="every spectrum and the summary, rewritten after each length; if FILE exists with the "
-                        "same settings its lengths are reused (a rerun resumes, more lengths extend it)")
+                        "same settings its lengths are reused (a rerun resumes, more lengths extend it; default: "
+                        "no file)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -40,12 +53,18 @@ def run(args) -> int:
 
     if args.plot:
         storage.check_writable(args.plot)
+    if args.tol is not None and args.ensemble is None:
+        from stchaos.errors import InputError
+
+        raise InputError("--tol applies to --ensemble N here (the pooled error to reach)")
     progress = Progress.for_args(args)
     try:
         res = size_scaling(args.target, parse_set(args.set), lengths=args.lengths, exponents=args.exponents,
                            fraction=args.fraction, dt=args.dt, t_transient=args.t_transient,
                            t_align=args.t_align, t_total=args.t_total, seed=args.seed, progress=progress,
-                           workers=args.workers, scheduler=args.scheduler, out=args.out)
+                           qr_every=args.qr_every, qr_time=args.qr_time,
+                           workers=args.workers, scheduler=args.scheduler, out=args.out,
+                           **({} if args.ensemble is None else {"ensemble": args.ensemble, "tol": args.tol}))
     finally:
         progress.close()
     if res.reused:

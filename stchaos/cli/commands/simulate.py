@@ -3,7 +3,8 @@
 import json
 import sys
 
-from stchaos.cli.common import Progress, finite_float, parse_set
+from stchaos.cli.common import (INITIAL_HELP, INITIAL_METAVAR, NUMERICS_DEFAULT, Progress, finite_float, parse_set,
+                                positive_float, seed_number)
 
 
 def register(sub):
@@ -11,17 +12,20 @@ def register(sub):
                        description="Simulate a scene (or system); the fields eps and rho are saved every "
                                    "--save-every into FILE.h5, rewritten atomically as the run goes.")
     p.add_argument("scene", nargs="?", help="scene name or .toml path (see 'stchaos scenes'); omit with --resume")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
-    p.add_argument("--t-total", type=finite_float, metavar="T", help="simulated time")
-    p.add_argument("--save-every", type=finite_float, metavar="DT", help="time between saved frames")
-    p.add_argument("--dt", type=finite_float, help="time step")
-    p.add_argument("--scheme", help="time stepper (default: the scene's)")
-    p.add_argument("--seed", type=int, help="seed of the initial noise")
-    p.add_argument("--checkpoint-every", type=finite_float, default=10.0, metavar="SECONDS",
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a parameter or numerics entry (repeatable; default: none)")
+    p.add_argument("--t-total", type=finite_float, metavar="T", help=f"simulated time {NUMERICS_DEFAULT}")
+    p.add_argument("--save-every", type=finite_float, metavar="DT",
+                   help="time between saved frames, rounded to whole steps (default: the scene's, else 1)")
+    p.add_argument("--dt", type=finite_float, help=f"time step {NUMERICS_DEFAULT}")
+    p.add_argument("--scheme", help=f"time stepper {NUMERICS_DEFAULT}")
+    p.add_argument("--seed", type=seed_number, help="seed (>= 0) of the initial noise (default: the scene's, else 0)")
+    p.add_argument("--checkpoint-every", type=positive_float, default=10.0, metavar="SECONDS",
                    help="rewrite the file at most this often (default 10 s of wall time)")
-    p.add_argument("--out", metavar="FILE.h5", help="output file (required unless --resume)")
-    p.add_argument("--resume", metavar="FILE.h5", help="continue the interrupted run in FILE.h5")
-    p.add_argument("--initial", metavar="FILE.h5", help="start from the last frame of a simulation file")
+    p.add_argument("--out", metavar="FILE.h5", help="output file (required unless --resume; no default)")
+    p.add_argument("--resume", metavar="FILE.h5",
+                   help="continue the interrupted run in FILE.h5 (default: a new run)")
+    p.add_argument("--initial", metavar=INITIAL_METAVAR, help=INITIAL_HELP)
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

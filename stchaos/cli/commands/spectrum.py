@@ -4,7 +4,8 @@ import json
 import sys
 
 from stchaos.errors import IntegrationError
-from stchaos.cli.common import Progress, finite_float, fmt, parse_set
+from stchaos.cli.common import (INITIAL_HELP, INITIAL_METAVAR, NUMERICS_DEFAULT, Progress, add_qr_arguments,
+                                finite_float, fmt, integer, parse_set, positive_float, seed_number)
 
 
 def register(sub):
@@ -12,22 +13,40 @@ def register(sub):
                        description="Lyapunov spectrum of a built-in system by exact tangent propagation and QR.")
     p.add_argument("system", nargs="?", help="system name, scene name or scene .toml path (see 'stchaos systems', "
                                              "'stchaos scenes'); omit with --resume")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
-    p.add_argument("--exponents", type=int, metavar="K", help="number of leading exponents (default: system's)")
-    p.add_argument("--dt", type=finite_float, help="time step")
-    p.add_argument("--scheme", help="time stepper (default: system's; see 'stchaos systems')")
-    p.add_argument("--t-transient", type=finite_float, metavar="T", help="state transient before the tangent vectors start")
-    p.add_argument("--t-align", type=finite_float, metavar="T", help="tangent transient, exponents discarded")
-    p.add_argument("--t-total", type=finite_float, metavar="T", help="averaging time (the maximum with --tol)")
-    p.add_argument("--qr-every", type=int, metavar="M", help="steps between QR re-orthonormalisations")
-    p.add_argument("--seed", type=int, help="seed of the initial state and tangent vectors (default: the scene's, else 0)")
-    p.add_argument("--tol", type=finite_float, metavar="X", help="stop when every standard error is <= X")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a parameter or a scene's numerics entry (repeatable; default: none)")
+    p.add_argument("--exponents", type=integer, metavar="K", help=f"number of leading exponents {NUMERICS_DEFAULT}")
+    p.add_argument("--dt", type=finite_float, help=f"time step {NUMERICS_DEFAULT}")
+    p.add_argument("--scheme", help=f"time stepper {NUMERICS_DEFAULT}")
+    p.add_argument("--t-transient", type=finite_float, metavar="T",
+                   help=f"state transient before the tangent vectors start {NUMERICS_DEFAULT}")
+    p.add_argument("--t-align", type=finite_float, metavar="T",
+                   help=f"tangent transient, exponents discarded {NUMERICS_DEFAULT}")
+    p.add_argument("--t-total", type=finite_float, metavar="T",
+                   help=f"averaging time (the maximum with --tol) {NUMERICS_DEFAULT}")
+    add_qr_arguments(p)
+    p.add_argument("--seed", type=seed_number, help="seed (>= 0) of the initial state and tangent vectors "
+                                                "(default: the scene's, else 0)")
+    p.add_argument("--tol", type=finite_float, metavar="X",
+                   help="stop when every standard error is <= X (default: none, average over all of --t-total)")
     p.add_argument("--out", metavar="FILE.h5", help="write the result and the local exponents to HDF5 "
-                                                    "(and checkpoints while running)")
-    p.add_argument("--checkpoint-every", type=finite_float, default=60.0, metavar="SECONDS",
+                                                    "(and checkpoints while running; default: no file)")
+    p.add_argument("--checkpoint-every", type=positive_float, metavar="SECONDS",
                    help="with --out: write a checkpoint at most this often (default 60 s)")
-    p.add_argument("--resume", metavar="FILE.h5", help="continue the run whose checkpoint is in FILE.h5")
-    p.add_argument("--initial", metavar="FILE.h5", help="start from the last frame of a simulation file")
+    p.add_argument("--resume", metavar="FILE.h5",
+                   help="continue the run whose checkpoint is in FILE.h5 (default: a new run)")
+    p.add_argument("--initial", metavar=INITIAL_METAVAR, help=INITIAL_HELP)
+    p.add_argument("--ensemble", type=integer, metavar="N",
+                   help="N independent members (seeds SEED..SEED+N-1, or with --initial independent perturbations of "
+                        "one state), run in parallel and pooled: the error sees them all (default: one run)")
+    p.add_argument("--max-members", type=integer, metavar="M",
+                   help="with --ensemble and --tol: add members until every pooled error is <= tol, up to M "
+                        "(default 4 N)")
+    p.add_argument("--workers", type=integer, metavar="W",
+                   help="with --ensemble: worker processes of the embedded dask cluster (default: the cores; 1 runs "
+                        "the members in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="with --ensemble: an existing dask scheduler (tcp://HOST:8786; default: a local cluster)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -35,8 +54,10 @@ def register(sub):
 
 def print_spectrum(res) -> None:
     d = res.to_dict()
+    num = d["numerics"]
     print(f"{d['system']}: {len(d['exponents'])} exponents ({d['units']}), "
-          f"averaged over {d['t_total']:g} ({d['n_intervals']} QR intervals), {d['wall_s']:.2f} s")
+          f"averaged over {d['t_total']:g} ({d['n_intervals']} QR intervals of {num['qr_every']} steps of "
+          f"dt {num['dt']:g}, {num['qr_every'] * num['dt']:g} each), {d['wall_s']:.2f} s")
     print(f"{'i':>4s} {'exponent':>14s} {'stderr':>10s}")
     for i, (lam, err) in enumerate(zip(d["exponents"], d["stderr"]), 1):
         print(f"{i:4d} {lam:14.6f} {err:10.2g}")
@@ -44,8 +65,13 @@ def print_spectrum(res) -> None:
           f"KS entropy: {fmt(d['ks_entropy'])}")
     if d["sum_check"]:
         sc = d["sum_check"]
-        print(f"sum check: exponent sum {sc['exponent_sum']:.6f}, mean divergence {sc['mean_divergence']:.6f}")
+        print(f"sum check: exponent sum {sc['exponent_sum']:.6f}, mean divergence {sc['mean_divergence']:.6f}"
+              f"{'' if sc['ok'] else '  (FAILED)'}")
     print(f"error bars: {d['error_method']}")
+    conv = d["convergence"]
+    if conv is not None:
+        print("convergence: " + ("the error bars passed the diagnostics" if conv["trustworthy"] else
+                                 f"the error bars are not trustworthy ({len(conv['reasons'])} reasons on stderr)"))
 
 
 def run(args) -> int:
@@ -53,12 +79,22 @@ def run(args) -> int:
     from stchaos import storage
     from stchaos.errors import InputError
 
+    if args.ensemble is not None:
+        return run_ensemble(args)
+    for flag, value in (("--max-members", args.max_members), ("--workers", args.workers),
+                        ("--scheduler", args.scheduler)):
+        if value is not None:
+            raise InputError(f"{flag} applies to --ensemble N")
     if args.resume:
         if args.system:
             raise InputError("--resume continues a run with its own settings: give no SYSTEM")
         args.out = args.out or args.resume
     elif not args.system:
         raise InputError("give a SYSTEM (or scene), or --resume FILE.h5")
+    if args.checkpoint_every is not None and not args.out:
+        raise InputError("--checkpoint-every applies with --out FILE.h5 (or --resume): without a file there is "
+                         "nothing to checkpoint")
+    args.checkpoint_every = 60.0 if args.checkpoint_every is None else args.checkpoint_every
     if args.out:
         storage.check_writable(args.out)
     progress = Progress.for_args(args)
@@ -69,7 +105,7 @@ def run(args) -> int:
             res = api.lyapunov_spectrum(
                 args.system, parse_set(args.set), exponents=args.exponents, dt=args.dt,
                 t_transient=args.t_transient, t_align=args.t_align, t_total=args.t_total,
-                qr_every=args.qr_every, seed=args.seed, tol=args.tol, scheme=args.scheme,
+                qr_every=args.qr_every, qr_time=args.qr_time, seed=args.seed, tol=args.tol, scheme=args.scheme,
                 progress=progress,
                 initial_state=storage.last_state(args.initial) if args.initial else None,
                 checkpoint_path=args.out, checkpoint_every=args.checkpoint_every,
@@ -87,11 +123,80 @@ def run(args) -> int:
     if args.out:
         storage.write_spectrum(args.out, res)
     warn_unresolved(res)
+    print_warnings(res.warnings)
     if args.json:
-        print(json.dumps(res.to_dict()))
+        print(json.dumps(res.to_dict(), allow_nan=False))
     else:
         print_spectrum(res)
     return 0
+
+
+def print_warnings(warnings) -> None:
+    """One line on stderr per warning of the result (convergence, QR interval, sum check), in flags."""
+    from stchaos.cli import build_parser, in_flags, option_names
+
+    flags = option_names(build_parser(), "spectrum")
+    for w in warnings:
+        print(f"stchaos spectrum: warning: {in_flags(w, flags)}", file=sys.stderr)
+
+
+def run_ensemble(args) -> int:
+    """``--ensemble N``: independent members pooled (:func:`stchaos.run.ensemble.ensemble_spectrum`)."""
+    from stchaos import storage
+    from stchaos.errors import InputError
+    from stchaos.run.ensemble import ensemble_spectrum
+
+    if args.resume:
+        raise InputError("--ensemble resumes through its --out file (rerun the same command); "
+                         "--resume continues a single run")
+    if not args.system:
+        raise InputError("give a SYSTEM (or scene) with --ensemble")
+    if args.ensemble < 1:
+        raise InputError(f"--ensemble {args.ensemble}: give a positive number of members (4 or more for a spread "
+                         "that means something)")
+    progress = Progress.for_args(args)
+    try:
+        res = ensemble_spectrum(
+            args.system, parse_set(args.set), members=args.ensemble, max_members=args.max_members, tol=args.tol,
+            workers=args.workers, scheduler=args.scheduler, out=args.out, seed=args.seed, progress=progress,
+            initial_state=storage.last_state(args.initial) if args.initial else None,
+            exponents=args.exponents, dt=args.dt, t_transient=args.t_transient, t_align=args.t_align,
+            t_total=args.t_total, qr_every=args.qr_every, qr_time=args.qr_time, scheme=args.scheme,
+        )
+    finally:
+        progress.close()
+    d = res.to_dict()
+    from stchaos.cli import build_parser, in_flags, option_names
+
+    flags = option_names(build_parser(), "spectrum")
+    for w in d["warnings"]:
+        print(f"stchaos spectrum: warning: {in_flags(w, flags)}", file=sys.stderr)
+    for m in d["ensemble"]["members"]:
+        if m["status"] != "complete":
+            print(f"stchaos spectrum: warning: member {m['index']} (seed {m['seed']}) failed: {m['status']}",
+                  file=sys.stderr)
+    if args.json:
+        print(json.dumps(d, allow_nan=False))
+    else:
+        print_ensemble(d)
+    return 0
+
+
+def print_ensemble(d) -> None:
+    e = d["ensemble"]
+    print(f"{d['system']}: {len(d['exponents'])} exponents ({d['units']}), ensemble of {e['n_members']} members "
+          f"({e['n_failed']} failed), {d['t_total']:g} time units in all, {d['wall_s']:.2f} s")
+    print(f"{'i':>4s} {'exponent':>14s} {'stderr':>10s} {'spread':>10s} {'batch':>10s} {'chi2 p':>8s}")
+    for i, (lam, err, sp, bt, p) in enumerate(zip(d["exponents"], d["stderr"], e["spread_stderr"],
+                                                  e["batch_stderr"], e["chi2_p"]), 1):
+        print(f"{i:4d} {lam:14.6f} {err:10.2g} {fmt(sp):>10s} {bt:10.2g} {fmt(p):>8s}")
+    print(f"positive: {d['n_positive']}   Kaplan-Yorke dimension: {fmt(d['kaplan_yorke_dimension'])}   "
+          f"KS entropy: {fmt(d['ks_entropy'])}")
+    print(f"error bars: {d['error_method']}")
+    if len(e["regimes"]) > 1:
+        print(f"regimes ({e['regime_rule']}):")
+        for r in e["regimes"]:
+            print(f"  {r['name']}: {r['n_members']} members, lambda1 = {r['exponents'][0]:.6f} +- {r['stderr'][0]:.2g}")
 
 
 def warn_unresolved(res) -> None:

@@ -19,10 +19,11 @@ def register(sub):
     p.add_argument("--vary", action="append", required=True, metavar="NAME=START:STOP:STEP",
                    help="a parameter and its values, STOP included; give exactly two (the first is the x axis)")
     p.add_argument("--q", type=finite_float, required=True, metavar="Q", help="the wavenumber (> 0)")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override another parameter (repeatable)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override another parameter (repeatable; default: none)")
     p.add_argument("--angle-threshold", type=finite_float, default=ANGLE_THRESHOLD, metavar="RAD",
                    help=f"mark points whose eigenvector angle is below RAD radians (default {ANGLE_THRESHOLD:g})")
-    p.add_argument("--plot", metavar="FILE.png", help="write the diagram as a PNG")
+    p.add_argument("--plot", metavar="FILE.png", help="write the diagram as a PNG (default: no picture)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run)
 

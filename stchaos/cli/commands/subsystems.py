@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import sys
+import os
 import time
 
 from stchaos.errors import InputError
-from stchaos.cli.common import finite_float, json_safe, subsystem_sizes
+from stchaos.cli.common import (INITIAL_HELP, INITIAL_METAVAR, NUMERICS_DEFAULT, add_qr_arguments, finite_float,
+                                integer, json_safe, seed_number, subsystem_sizes)
 
 
 def register(sub):
@@ -19,28 +22,37 @@ def register(sub):
                                 "dataset (spectra from the data); or a scene or system name (spectra from the "
                                 "tangent dynamics truncated to each window)")
     p.add_argument("--field", default="rho", help="field of a simulation file (default rho)")
-    p.add_argument("--dataset", metavar="PATH", help="any (time, space) dataset (overrides --field)")
+    p.add_argument("--dataset", metavar="PATH", help="any (time, space) dataset (overrides --field; default: none)")
     p.add_argument("--sizes", type=subsystem_sizes, default=[1, 2, 4, 8, 16], metavar="S1,S2,...",
                    help="window sizes in sites (default 1,2,4,8,16)")
-    p.add_argument("--placements", type=int, default=4, metavar="P", help="windows per size (default 4)")
-    p.add_argument("--dt", type=finite_float, help="time between rows (default: save_every or the spacing of t)")
-    p.add_argument("--skip", type=int, default=0, metavar="N", help="leave out the first N rows (a transient)")
+    p.add_argument("--placements", type=integer, default=4, metavar="P", help="windows per size (default 4)")
+    p.add_argument("--dt", type=finite_float, help="time between rows (default: save_every or the spacing of t; "
+                                                   "with a scene or system: its time step)")
+    p.add_argument("--skip", type=integer, default=0, metavar="N", help="leave out the first N rows (a transient)")
     p.add_argument("--no-wrap", action="store_true", help="the domain is not periodic: windows do not wrap around")
-    p.add_argument("--dim", type=int, default=1, metavar="M", help="delays per site (default 1: no embedding)")
-    p.add_argument("--delay", type=int, default=1, metavar="TAU", help="delay in samples (default 1)")
-    p.add_argument("--step", type=int, default=1, help="samples per fitted tangent map (default 1)")
-    p.add_argument("--neighbours", type=int, metavar="K", help="neighbours per local fit (default max(30, 2 (D + 1)))")
-    p.add_argument("--theiler", type=int, default=0, metavar="W", help="Theiler window in samples (default 0)")
-    p.add_argument("--plot", metavar="FILE.png", help="draw both scalings against s")
+    p.add_argument("--dim", type=integer, default=1, metavar="M", help="delays per site (default 1: no embedding)")
+    p.add_argument("--delay", type=integer, default=1, metavar="TAU", help="delay in samples (default 1)")
+    p.add_argument("--step", type=integer, default=1, help="samples per fitted tangent map (default 1)")
+    p.add_argument("--neighbours", type=integer, metavar="K", help="neighbours per local fit (default max(30, 2 (D + 1)))")
+    p.add_argument("--theiler", type=integer, default=0, metavar="W", help="Theiler window in samples (default 0)")
+    p.add_argument("--plot", metavar="FILE.png", help="draw both scalings against s (default: no picture)")
+    p.add_argument("--surrogates", type=integer, default=39, metavar="N",
+                   help="from data: multivariate IAAFT surrogates of the chaos test of the largest windows "
+                        "(default 39: p >= 1/40)")
+    p.add_argument("--no-chaos-test", action="store_true", help="from data: spectra only, without the surrogate test")
     tg = p.add_argument_group("tangent dynamics (when FILE is a scene or system)")
-    tg.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter or numerics entry")
-    tg.add_argument("--exponents", type=int, metavar="K", help="exponents per window (default: all)")
-    tg.add_argument("--t-total", type=finite_float, metavar="T", help="averaging time per window")
-    tg.add_argument("--t-transient", type=finite_float, metavar="T")
-    tg.add_argument("--t-align", type=finite_float, metavar="T")
-    tg.add_argument("--seed", type=int)
-    tg.add_argument("--initial", metavar="FILE.h5", help="start from the last frame of a simulation file")
-    tg.add_argument("--rescaled-plot", metavar="FILE.png", help="subsystem spectra against j/s on one plot")
+    tg.add_argument("--set", action="append", metavar="NAME=VALUE",
+                    help="override a parameter or numerics entry (repeatable; default: none)")
+    tg.add_argument("--exponents", type=integer, metavar="K", help="exponents per window (default: all)")
+    tg.add_argument("--t-total", type=finite_float, metavar="T", help=f"averaging time per window {NUMERICS_DEFAULT}")
+    tg.add_argument("--t-transient", type=finite_float, metavar="T", help=f"state transient {NUMERICS_DEFAULT}")
+    tg.add_argument("--t-align", type=finite_float, metavar="T", help=f"tangent transient {NUMERICS_DEFAULT}")
+    add_qr_arguments(tg)
+    tg.add_argument("--seed", type=seed_number, help="seed (>= 0) of the initial state, or from data of the "
+                                                      "surrogates (default: the scene's, else 0)")
+    tg.add_argument("--initial", metavar=INITIAL_METAVAR, help=INITIAL_HELP)
+    tg.add_argument("--rescaled-plot", metavar="FILE.png",
+                    help="subsystem spectra against j/s on one plot (default: no picture)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run)
 
@@ -49,8 +61,8 @@ def _fit(f):
     return None if f is None else f.to_dict()
 
 
-def to_dict(res, series, wall: float, skip: int = 0) -> dict:
-    """The JSON contract of ``stchaos subsystems --json``."""
+def to_dict(res, series, wall: float, skip: int = 0, test=None) -> dict:
+    """The JSON contract of ``stchaos subsystems --json`` (from data; ``test``: the chaos test or None)."""
     units = "per sample" if series.dt is None else "per time unit"
     return json_safe({
         "sizes": res.sizes,
@@ -66,6 +78,7 @@ def to_dict(res, series, wall: float, skip: int = 0) -> dict:
         "units": units,
         "n_points": int(res.parameters["n_times"]),
         "wall_s": wall,
+        "chaos_test": None if test is None else test.to_dict(),
     })
 
 
@@ -85,7 +98,7 @@ def print_table(d: dict, header: str | None = None) -> None:
 
 
 def run(args) -> int:
-    from analysis.subsystems import subsystem_spectra
+    from analysis.subsystems import subsystem_spectra, subsystems_chaos_test
     from analysis.validation import DataError
 
     from stchaos.storage import check_writable
@@ -96,6 +109,16 @@ def run(args) -> int:
             check_writable(path)
     if _is_model(args.file):
         return _run_tangent(args)
+    if not args.file.endswith((".h5", ".hdf5")) and not os.path.exists(args.file):
+        from stchaos.errors import did_you_mean
+        from stchaos.models.scenes import scene_names
+        from stchaos.models.systems import SYSTEMS
+
+        hint = did_you_mean(args.file, [*scene_names(), *SYSTEMS])
+        raise InputError(f"{args.file} is neither a file nor a scene or system{hint}")
+    if not args.no_chaos_test and args.surrogates < 1:
+        raise InputError(f"--surrogates {args.surrogates}: the chaos test needs at least 1 surrogate "
+                         "(39 by default); to skip the test, use --no-chaos-test")
     series = read_field(args.file, field=args.field, dataset=args.dataset, dt=args.dt)
     if args.skip:
         if not 0 <= args.skip < series.data.shape[0] - 1:
@@ -106,16 +129,27 @@ def run(args) -> int:
         res = subsystem_spectra(series.data, args.sizes, placements=args.placements, dt=series.dt,
                                 periodic=not args.no_wrap, dim=args.dim, delay=args.delay, step=args.step,
                                 neighbours=args.neighbours, theiler=args.theiler)
+        test = None if args.no_chaos_test else subsystems_chaos_test(
+            series.data, res, n_surrogates=args.surrogates, seed=0 if args.seed is None else args.seed)
     except DataError as err:
         raise InputError(str(err)) from None
-    d = to_dict(res, series, time.perf_counter() - t0, args.skip)
+    d = to_dict(res, series, time.perf_counter() - t0, args.skip, test)
+    if test is not None:
+        for w in test.warnings:
+            print(f"stchaos subsystems: warning: {w}", file=sys.stderr)
+        if test.verdict != "chaotic":
+            print(f"stchaos subsystems: warning: the chaos test's verdict is '{test.verdict}' ({test.reason}); the "
+                  "positive counts are no evidence of chaos", file=sys.stderr)
     if args.plot:
         from stchaos.plots.subsystems import plot_subsystems
 
         plot_subsystems(d, args.plot)
     if args.json:
-        print(json.dumps(d))
+        print(json.dumps(d, allow_nan=False))
     else:
+        from stchaos.cli.common import print_verdict
+
+        print_verdict(d["chaos_test"])
         print_table(d)
     return 0
 
@@ -138,10 +172,16 @@ def _run_tangent(args) -> int:
         d = tangent_subsystems(args.file, parse_set(args.set), sizes=args.sizes, placements=args.placements,
                                exponents=args.exponents, dt=args.dt, t_total=args.t_total,
                                t_transient=args.t_transient, t_align=args.t_align, seed=args.seed,
+                               qr_every=args.qr_every, qr_time=args.qr_time,
                                progress=progress,
                                initial_state=storage.last_state(args.initial) if args.initial else None)
     finally:
         progress.close()
+    for w in d.get("warnings", ()):  # the windows' convergence diagnostics (settings named as keywords)
+        from stchaos.cli import build_parser, in_flags, option_names
+
+        print(f"stchaos subsystems: warning: {in_flags(w, option_names(build_parser(), 'subsystems'))}",
+              file=sys.stderr)
     if args.plot:
         plot_subsystems(d, args.plot)
     if args.rescaled_plot:

@@ -10,7 +10,8 @@ how many); 2 for a user error (nothing is started); 130 when interrupted
 import json
 import sys
 
-from stchaos.cli.common import Progress, add_grid_arguments, finite_float, fmt, parse_set
+from stchaos.cli.common import (NUMERICS_DEFAULT, Progress, add_grid_arguments, add_qr_arguments, finite_float, fmt,
+                                integer, parse_set, seed_number)
 
 #: what --measure chooses from (stchaos.run.measures.MEASURES; importing it here would slow --help)
 MEASURES = ("spectrum", "simulate")
@@ -28,16 +29,20 @@ def register(sub):
                           "on the grid; repeat for a grid over several (the first varies slowest)")
     p.add_argument("--measure", choices=MEASURES, default="spectrum",
                    help="what each point computes (default: spectrum)")
-    p.add_argument("--exponents", type=int, metavar="K", help="spectrum: number of leading exponents")
-    p.add_argument("--dt", type=finite_float, help="time step")
-    p.add_argument("--scheme", help="time stepper (default: the system's or scene's)")
-    p.add_argument("--t-transient", type=finite_float, metavar="T", help="spectrum: state transient")
-    p.add_argument("--t-align", type=finite_float, metavar="T", help="spectrum: tangent transient")
-    p.add_argument("--t-total", type=finite_float, metavar="T", help="averaging time (spectrum) or run time (simulate)")
-    p.add_argument("--qr-every", type=int, metavar="M", help="spectrum: steps between QR re-orthonormalisations")
-    p.add_argument("--tol", type=finite_float, metavar="X", help="spectrum: stop when every standard error is <= X")
-    p.add_argument("--save-every", type=finite_float, metavar="T", help="simulate: time between saved frames")
-    p.add_argument("--seed", type=int, help="seed of the initial state (default: the scene's, else 0)")
+    p.add_argument("--exponents", type=integer, metavar="K",
+                   help=f"spectrum: number of leading exponents {NUMERICS_DEFAULT}")
+    p.add_argument("--dt", type=finite_float, help=f"time step {NUMERICS_DEFAULT}")
+    p.add_argument("--scheme", help=f"time stepper {NUMERICS_DEFAULT}")
+    p.add_argument("--t-transient", type=finite_float, metavar="T", help=f"spectrum: state transient {NUMERICS_DEFAULT}")
+    p.add_argument("--t-align", type=finite_float, metavar="T", help=f"spectrum: tangent transient {NUMERICS_DEFAULT}")
+    p.add_argument("--t-total", type=finite_float, metavar="T",
+                   help=f"averaging time (spectrum) or run time (simulate) {NUMERICS_DEFAULT}")
+    add_qr_arguments(p)
+    p.add_argument("--tol", type=finite_float, metavar="X",
+                   help="spectrum: stop when every standard error is <= X (default: none)")
+    p.add_argument("--save-every", type=finite_float, metavar="T",
+                   help="simulate: time between saved frames (default: the scene's, else 1)")
+    p.add_argument("--seed", type=seed_number, help="seed of the initial state (default: the scene's, else 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no note about skipped points")
     p.set_defaults(func=run)
@@ -48,7 +53,8 @@ def _numerics(args) -> dict:
     from stchaos.run.measures import MEASURES as BUILT_IN
 
     given = {"exponents": args.exponents, "dt": args.dt, "scheme": args.scheme, "t_transient": args.t_transient,
-             "t_align": args.t_align, "t_total": args.t_total, "qr_every": args.qr_every, "tol": args.tol,
+             "t_align": args.t_align, "t_total": args.t_total, "qr_every": args.qr_every, "qr_time": args.qr_time,
+             "tol": args.tol,
              "save_every": args.save_every, "seed": args.seed}
     for key, value in given.items():
         if value is not None and key not in BUILT_IN[args.measure].options:

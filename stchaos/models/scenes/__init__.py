@@ -18,7 +18,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from stchaos.errors import InputError
+from stchaos.errors import InputError, did_you_mean
 from stchaos.models.numerics import NUMERICS, parse_numeric
 from stchaos.models.systems import SYSTEMS, System
 
@@ -58,18 +58,26 @@ def _read(name: str) -> tuple[dict, str]:
 def load_scene(name: str, overrides: dict | None = None) -> Scene:
     """Load a named scene or a TOML path, with ``overrides`` of parameters or numerics."""
     data, source = _read(name)
-    unknown = set(data) - {"description", "system", "parameters", "numerics"}
+    sections = ("description", "system", "parameters", "numerics")
+    unknown = sorted(set(data) - set(sections))
     if unknown:
-        raise InputError(f"scene {name}: unknown section(s) {', '.join(sorted(unknown))}")
+        raise InputError(f"scene {name}: unknown section(s) {', '.join(unknown)}{did_you_mean(unknown[0], sections)}; "
+                         f"a scene has {', '.join(sections)}")
     system_name = data.get("system")
     if system_name not in SYSTEMS:
-        raise InputError(f"scene {name}: system must be one of {', '.join(SYSTEMS)}, got {system_name!r}")
+        hint = did_you_mean(system_name, SYSTEMS) if isinstance(system_name, str) else ""
+        raise InputError(f"scene {name}: system must be one of {', '.join(SYSTEMS)}, got {system_name!r}{hint}")
     spec = SYSTEMS[system_name]
+    for table in ("parameters", "numerics"):
+        if not isinstance(data.get(table, {}), dict):
+            raise InputError(f"scene {name}: {table} must be a table ([{table}] with NAME = VALUE lines), "
+                             f"got {data[table]!r}")
     params = dict(data.get("parameters", {}))
     numerics = dict(data.get("numerics", {}))
     for key in numerics:
         if key not in NUMERICS:
-            raise InputError(f"scene {name}: unknown numerics entry '{key}'; known: {', '.join(NUMERICS)}")
+            raise InputError(f"scene {name}: unknown numerics entry '{key}'{did_you_mean(key, NUMERICS)}; "
+                             f"known: {', '.join(NUMERICS)}")
     known_params = {p.name for p in spec.params}
     for key, value in (overrides or {}).items():
         if key in known_params:
@@ -78,8 +86,9 @@ def load_scene(name: str, overrides: dict | None = None) -> Scene:
             numerics[key] = value
         else:
             raise InputError(
-                f"unknown entry '{key}' for scene {Path(name).stem}: not a parameter of {system_name} "
-                f"({', '.join(sorted(known_params))}) nor a numerics entry ({', '.join(NUMERICS)})"
+                f"unknown entry '{key}' for scene {Path(name).stem}{did_you_mean(key, [*known_params, *NUMERICS])}: "
+                f"not a parameter of {system_name} ({', '.join(sorted(known_params))}) nor a numerics entry "
+                f"({', '.join(NUMERICS)})"
             )
     numerics = {k: parse_numeric(k, v) for k, v in numerics.items()}
     return Scene(

@@ -6,7 +6,7 @@ Each module defines one system's kernels, NumPy references and its
 
 from __future__ import annotations
 
-from stchaos.errors import InputError
+from stchaos.errors import InputError, did_you_mean
 from stchaos.models.systems import elastomer, galerkin1, galerkin2, henon, ks, lorenz63, lorenz96, rossler
 from stchaos.models.systems.base import Numerics, Param, System, SystemSpec
 
@@ -21,7 +21,7 @@ def get_system(name: str, overrides: dict | None = None) -> System:
         spec = SYSTEMS[name]
     except KeyError:
         raise InputError(
-            f"unknown system '{name}'; known: {', '.join(SYSTEMS)} (see 'stchaos systems')"
+            f"unknown system '{name}'{did_you_mean(name, SYSTEMS)}; known: {', '.join(SYSTEMS)} (see 'stchaos systems')"
         ) from None
     return spec.build(overrides)
 

@@ -18,7 +18,7 @@ from analysis.resolution import grid_tail_fraction
 from solvers.schemes import available_schemes
 from solvers.system import Kernels
 
-from stchaos.errors import InputError
+from stchaos.errors import InputError, did_you_mean
 from stchaos.models.numerics import Numerics
 
 
@@ -35,13 +35,19 @@ class Param:
     choices: tuple | None = None
 
     def parse(self, value) -> Any:
-        """Convert a user value (number or string) and check its range."""
+        """Convert a user value (number or string) and check its range.
+
+        Text with digit-group underscores (``2_8``, which Python's ``float``
+        reads as 28) is refused: a typo is likelier than a grouping.
+        """
         if self.kind is bool:
             return _parse_bool(self.name, value)
         if self.kind is str:
             if self.choices is not None and str(value) not in self.choices:
                 raise InputError(f"parameter {self.name} must be one of {', '.join(self.choices)}, got {value!r}")
             return str(value)
+        if isinstance(value, str) and "_" in value:
+            raise InputError(f"parameter {self.name} must be a plain number (no '_' in it), got {value!r}")
         try:
             if self.kind is int:
                 as_float = float(value)
@@ -107,7 +113,8 @@ class SystemSpec:
     #: names of the state variables of a small system (``x, y, z``); ``y0, y1, ...`` without them
     state_names: tuple[str, ...] = ()
     #: ``stable_step(values, y) -> dt``: a step the explicit scheme could take at state ``y``, estimated
-    #: from the model's fastest local rates (None: the model gives no estimate)
+    #: from the model's fastest local rates (None: the model gives no estimate); 0 when no step would do
+    #: (the model is ill-posed at ``y``: its fastest growth does not shrink with the step)
     stable_step: Callable[[dict, np.ndarray], float] | None = None
 
     def defaults(self) -> dict:
@@ -125,7 +132,7 @@ class SystemSpec:
         for name, value in (overrides or {}).items():
             if name not in known:
                 raise InputError(
-                    f"unknown parameter '{name}' for {self.name}; known: {', '.join(known)}"
+                    f"unknown parameter '{name}' for {self.name}{did_you_mean(name, known)}; known: {', '.join(known)}"
                 )
             values[name] = known[name].parse(value)
         system = System(self, values, self.make_kernels(values))

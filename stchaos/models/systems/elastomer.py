@@ -1,4 +1,4 @@
-"""The renewable active elastomer (../shared/MODEL.md), finite differences in flux form.
+"""The renewable active elastomer (docs/model.md), finite differences in flux form.
 
 State: the strain ``eps`` and the bound-myosin density ``rho`` on ``n``
 cells of width ``dx = length / n``, stored one field after the other.
@@ -15,7 +15,7 @@ its negative adjoint from faces to cells, and ``I`` the interpolation to
 faces (second order: two-point; fourth order: four-point stencils). Every
 cell update is a difference of face fluxes, so the sums of eps (and of rho
 without turnover) are conserved to round-off, and the linearisation about the
-homogeneous state has exactly MODEL.md's M(q) with q^2 replaced by the
+homogeneous state has exactly docs/model.md's M(q) with q^2 replaced by the
 symbol of ``-G`` (``(2 - 2 cos(q dx)) / dx^2`` at second order).
 
 Boundary conditions: ``periodic``, or ``no-flux``: no myosin flux through
@@ -40,7 +40,7 @@ References
 ----------
 .. [1] The source paper (renewable active matter: an elastic actin mesh on
    which myosin binds, contracts and unbinds under strain); model as
-   specified in ../shared/MODEL.md.
+   specified in docs/model.md.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ from solvers.system import Kernels
 
 from stchaos.models.systems.base import Numerics, Param, SystemSpec
 
-#: effect name -> what switching it off does (MODEL.md, "Effects a scene may switch off")
+#: effect name -> what switching it off does (docs/model.md, "Effects a scene may switch off")
 EFFECTS = {
     "viscosity": "sigma = sigma0, no Helmholtz solve",
     "saturation": "active stress zeta1 rho chi, no 1/(1 + zeta2 rho)",
@@ -892,15 +892,45 @@ def _initial(v, rng):
     return y
 
 
+def ill_posed_cells(v: dict, y: np.ndarray) -> np.ndarray:
+    """Cells where, without viscosity, short waves grow at a rate ~ q^2 (the equations are ill-posed there).
+
+    Without viscosity ``v = d sigma0 / dx``, and a perturbation ``exp(iqx)``
+    of large q about the local state evolves as ``-q^2 P`` with the
+    principal symbol ``P = [[a, b], [-rho a, D - rho b]]`` (advection on; its
+    second row is ``[0, D]`` without), ``a = d sigma0 / d eps`` and ``b = d
+    sigma0 / d rho`` at the cell: at the homogeneous state, the q^2 terms of
+    docs/model.md's M(q) with ``h = q^2``. Growth needs an eigenvalue of ``-P``
+    with positive real part: ``det P < 0`` or ``trace P < 0``. With
+    viscosity (``h = q^2 / (1 + q^2)`` is bounded) no cell is ill-posed.
+    Returns a boolean array over the cells (all False with viscosity).
+    """
+    n = v["n"]
+    if v["viscosity"]:
+        return np.zeros(n, dtype=bool)
+    eps, rho = np.asarray(y[:n], dtype=float), np.asarray(y[n:2 * n], dtype=float)
+    _, a, b = _sigma0_ref(eps, rho, v)
+    D = v["D"] if v["diffusion"] else 0.0
+    if v["advection"]:
+        trace, det = a + D - rho * b, a * D
+    else:
+        trace, det = a + D, a * D
+    return np.isfinite(a) & np.isfinite(b) & ((det < 0) | (trace < 0))
+
+
 def stable_step(v: dict, y: np.ndarray) -> float:
-    """A step size RK4 could take at state ``y``: 2.5 over the fastest local rate.
+    """A step size RK4 could take at state ``y``: 2.5 over the fastest local rate; 0 where none would do.
 
     The rates: the local unbinding rate ``k exp(alpha eps)`` (its largest value
     on the grid), the diffusive rate ``4 D / dx^2`` and, without viscosity, the
-    elastic rate ``4 |B| / dx^2``; 1 at the least.
+    elastic rate ``4 |B| / dx^2``; 1 at the least. 0 when the state has an
+    ill-posed cell (:func:`ill_posed_cells`): there the grid's shortest waves
+    grow fastest, and a smaller step only follows them further.
     """
     n = v["n"]
     dx = v["length"] / n
+    if np.all(np.isfinite(y)) and ill_posed_cells(v, y).any():
+        return 0.0
     rates = [1.0]
     eps = y[:n][np.isfinite(y[:n])]
     if v["turnover"] and eps.size:
@@ -943,5 +973,5 @@ SPEC = SystemSpec(
     jacobian_reference=jacobian_reference,
     field_names=("eps", "rho"),
     stable_step=stable_step,
-    references="../shared/MODEL.md",
+    references="docs/model.md",
 )

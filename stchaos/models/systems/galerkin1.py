@@ -6,7 +6,7 @@ normalisation, wavenumber ``q = 2 pi``, hence the factors ``4 pi^2``),
     eps(x, t) = eps1(t) cos(2 pi x),   rho(x, t) = 1/k + rho1(t) cos(2 pi x),
 
 and the amplitude equations are those of the source paper's Sect. IV,
-eqs. (one_modeeps) and (one_moderho) of ``shared/paper/galerkin.tex``, with
+eqs. (one_modeeps) and (one_moderho) of ``docs/galerkin.md``, with
 the paper's ``d`` written ``D``. The origin is the homogeneous steady state.
 
 What these equations are the truncation of (checked in
@@ -16,7 +16,7 @@ term of both Galerkin systems is the projection onto ``cos(2 pi n x)`` of
     d(eps)/dt = dx2 sigma0,   sigma0 = (B - c^2) eps + zeta1 rho (1 - zeta2 rho) chi(eps),
     d(rho)/dt = -dx(rho dx sigma0) + D dx2 rho + (1 - c eps) - k (1 + alpha (1 + alpha) eps) rho,
 
-with ``chi`` as in MODEL.md. Against MODEL.md this has no viscous stress
+with ``chi`` as in docs/model.md. Against docs/model.md this has no viscous stress
 (``h = q^2 / (1 + q^2)`` becomes ``q^2``), the saturation ``1/(1 + zeta2 rho)``
 to first order in ``zeta2``, and the unbinding rate linearised with slope
 ``alpha (1 + alpha)`` where ``k exp(alpha eps)`` gives ``alpha``.
@@ -41,7 +41,7 @@ References
 ----------
 .. [1] Source paper ("renewable active elastomer"), Sect. IV (one-mode
    Galerkin truncation) and Appendix A (two-mode truncation); verbatim
-   in ``shared/paper/galerkin.tex``.
+   in ``docs/galerkin.md``.
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ from stchaos.models.systems.base import Numerics, Param, SystemSpec
 
 PI2 = math.pi**2
 
-#: parameter names shared by both truncations, in MODEL.md's notation
+#: parameter names shared by both truncations, in docs/model.md's notation
 PARAM_NAMES = ("B", "zeta1", "zeta2", "c", "chi0", "chi1", "chi2", "chi3", "D", "k", "alpha")
 
 
@@ -227,7 +227,7 @@ def jacobian_reference(y, v):
 
 
 def params(**defaults) -> tuple[Param, ...]:
-    """The eleven model parameters (MODEL.md names) with the given defaults."""
+    """The eleven model parameters (docs/model.md names) with the given defaults."""
     docs = {
         "B": "bulk modulus", "zeta1": "active stress (contractility)", "zeta2": "saturation of the active stress",
         "c": "strain-to-mesh-density coupling", "chi0": "chi(eps) Taylor coefficient 0",

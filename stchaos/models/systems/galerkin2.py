@@ -6,7 +6,7 @@ State ``(eps1, eps2, rho1, rho2)``: on the periodic unit cell,
     rho(x, t) = 1/k + rho1 cos(2 pi x) + rho2 cos(4 pi x),
 
 with the amplitude equations of the source paper's Appendix A
-(``shared/paper/galerkin.tex``; the paper's ``d`` is ``D``, its
+(``docs/galerkin.md``; the paper's ``d`` is ``D``, its
 ``rho_{b2}`` is ``rho2``, and its equation labelled ``two_mode_rho2`` is the
 ``rho1`` equation). They are the Galerkin projection of the same reduced PDE
 as the one-mode system (see :mod:`stchaos.models.systems.galerkin1`); setting
@@ -29,7 +29,7 @@ as printed.
 References
 ----------
 .. [1] Source paper ("renewable active elastomer"), Sect. IV and Appendix A
-   (two-mode Galerkin truncation); verbatim in ``shared/paper/galerkin.tex``.
+   (two-mode Galerkin truncation); verbatim in ``docs/galerkin.md``.
 """
 
 from __future__ import annotations
@@ -627,7 +627,7 @@ def jacobian_reference(y, v):
 
 
 #: the paper's two-mode parameters: the one-mode set with chi3 = -0.001; zeta1 = 12 is
-#: where the paper reports temporal chaos (not found here, see the README)
+#: where the paper reports temporal chaos (not found here, see docs/galerkin.md)
 DEFAULTS = dict(B=5.0, zeta1=12.0, zeta2=0.215, c=0.1, chi0=1.0, chi1=1.0, chi2=0.1, chi3=-0.001,
                 D=1.0, k=1.0, alpha=1.0)
 

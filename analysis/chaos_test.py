@@ -1,0 +1,442 @@
+"""A chaos test for a time-series estimate: surrogate data, then the exponent's interval.
+
+A positive exponent from data is no evidence of chaos by itself: the
+estimators return numbers for noise too (a linear AR(1) series gets a
+positive local-linear spectrum; a quasi-periodic signal a positive
+Rosenstein slope). The test has two parts:
+
+1. **Is there nonlinear structure?** The series is compared with IAAFT
+   surrogates (:mod:`analysis.surrogates`), which share its power spectrum
+   and its distribution of values and are otherwise random: realisations
+   of the null hypothesis "a linear Gaussian process seen through a static
+   monotone function". The discriminating statistic is the out-of-sample
+   error of a zeroth-order (local-constant) predictor in the estimate's
+   embedding (:func:`prediction_error`); deterministic structure lowers it.
+   The one-sided rank p-value is ``(1 + #{surrogates with an error <= the
+   data's}) / (N + 1)``, at least ``1 / (N + 1)``.
+2. **Is the largest exponent positive?** Only beyond its stated
+   uncertainty: the lower end of ``exponent +- 2 uncertainty`` must be
+   above zero.
+
+The verdict:
+
+- ``"chaotic"``: the null is rejected (``p <= alpha``) and the exponent's
+  interval lies above zero;
+- ``"nonlinear, chaos not shown"``: rejected, but the interval reaches zero
+  (rejection shows nonlinearity, or nonstationarity, or a strictly periodic
+  signal whose lines the Fourier surrogates smear: not chaos);
+- ``"not distinguishable from linear noise"``: not rejected (whatever the
+  exponent: linear noise would give the same);
+- ``"undecided"``: the test could not be run (too short a series), or it
+  rejected the null but the estimator gave no exponent.
+
+Why this statistic and not the estimator's own exponent on each
+surrogate: the exponent is costly (``N`` more estimator runs, with
+neighbouring embeddings), and on surrogates the estimators often fail
+outright (no linear region), which leaves no distribution to rank
+against. The prediction error is cheap (one KD-tree per surrogate, at most
+:data:`MAX_REFERENCES` predictions), defined for any series, and the
+standard nonlinear-prediction statistic (Sugihara & May 1990; Kantz &
+Schreiber 2004, Sect. 4.2 and 7.1; TISEAN ``zeroth``). It uses the
+estimate's embedding (dimension, delay), predicts one delay ahead (one
+step for a map), from :data:`NEIGHBOURS` neighbours outside a Theiler
+window of one mean period, so that the prediction does not come from the
+point's own recent past. A series longer than :data:`MAX_TEST_SAMPLES` is
+tested on its first :data:`MAX_TEST_SAMPLES` samples (a few thousand
+predictions need no more).
+
+References
+----------
+.. [1] J. Theiler, S. Eubank, A. Longtin, B. Galdrikian, J. D. Farmer,
+   "Testing for nonlinearity in time series: the method of surrogate
+   data", Physica D 58, 77 (1992).
+.. [2] D. Prichard, J. Theiler, Phys. Rev. Lett. 73, 951 (1994):
+   multivariate surrogates.
+.. [3] T. Schreiber, A. Schmitz, Phys. Rev. Lett. 77, 635 (1996); Physica D
+   142, 346 (2000).
+.. [4] G. Sugihara, R. M. May, "Nonlinear forecasting as a way of
+   distinguishing chaos from measurement error in time series", Nature
+   344, 734 (1990).
+.. [5] H. Kantz, T. Schreiber, "Nonlinear Time Series Analysis", 2nd ed.,
+   Cambridge (2004), Sect. 4.2 (the zeroth-order predictor), chapter 7
+   (surrogate tests).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from analysis.embedding import choose_delay, choose_dimension, delay_vectors, mean_period
+from analysis.neighbours import theiler_neighbours
+from analysis.spectrum_measures import POSITIVE_Z
+from analysis.surrogates import end_matched, iaaft
+from analysis.validation import (DataError, EstimatorFailure, as_multivariate, check_int, check_positive,
+                                 standardised)
+
+#: Surrogates by default: with alpha = 0.05 the smallest p-value is 1/40 = 0.025.
+N_SURROGATES = 39
+#: Significance level of the one-sided rank test.
+ALPHA = 0.05
+#: Neighbours of the local-constant predictor.
+NEIGHBOURS = 5
+#: Predictions per series (evenly spread reference points; bounds the cost on long series).
+MAX_REFERENCES = 2000
+#: The test uses at most this many samples (the first ones): the surrogates cost O(n log n) per iteration, and
+#: the statistic, at most MAX_REFERENCES predictions, gains little from more (measured on Lorenz x at 10^5
+#: samples: 47 s for the whole series, 45 s of it for the surrogates).
+MAX_TEST_SAMPLES = 1 << 14
+#: Embedding dimension of the test when the automatic choice found none (noise).
+FALLBACK_DIM = 3
+#: Fewest predictions the test accepts.
+MIN_REFERENCES = 50
+#: Surrogates whose Fourier amplitudes miss the data's by more than this (relative) get a warning.
+SPECTRUM_MISMATCH_WARNING = 0.05
+
+VERDICTS = ("chaotic", "nonlinear, chaos not shown", "not distinguishable from linear noise", "undecided")
+
+
+@dataclass
+class ChaosTest:
+    """The verdict of a surrogate test combined with an exponent's interval.
+
+    Attributes
+    ----------
+    verdict : str
+        One of :data:`VERDICTS`.
+    reason : str
+        One line saying why.
+    p_value : float or None
+        One-sided rank p-value (``None`` when the test could not run).
+    n_surrogates : int
+    alpha : float
+    statistic : dict
+        ``name``, ``value`` (on the data), ``dim``, ``delay``, ``horizon``,
+        ``neighbours``, ``theiler``, ``n_references``.
+    surrogate_method : str
+    surrogate_statistics : ndarray
+        The statistic on each surrogate, ascending.
+    exponent, uncertainty : float or None
+        The largest exponent and its stated (standard) uncertainty, as given.
+    z : float
+        Its interval is ``exponent +- z uncertainty``.
+    surrogates : dict
+        ``end_matched`` (``[start, stop]`` of the series the surrogates
+        are made of: within its first :data:`MAX_TEST_SAMPLES`), ``max_iterations`` (of the IAAFT loop),
+        ``max_spectrum_mismatch``, ``seed`` (as given, or ``None``).
+    wall_s : float
+        Seconds the test took (surrogates and statistics).
+    warnings : list of str
+        One-line warnings (surrogates that miss the data's spectrum by more
+        than :data:`SPECTRUM_MISMATCH_WARNING`).
+    """
+
+    verdict: str
+    reason: str
+    p_value: float | None
+    n_surrogates: int
+    alpha: float
+    statistic: dict
+    surrogate_method: str
+    surrogate_statistics: np.ndarray = field(repr=False)
+    exponent: float | None = None
+    uncertainty: float | None = None
+    z: float = POSITIVE_Z
+    surrogates: dict = field(default_factory=dict, repr=False)
+    wall_s: float = 0.0
+    warnings: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """As JSON (``chaos_test``): no NaN, numbers as Python floats."""
+        finite = lambda v: None if v is None or not math.isfinite(v) else float(v)  # noqa: E731
+        return {
+            "verdict": self.verdict, "reason": self.reason, "p_value": finite(self.p_value),
+            "n_surrogates": self.n_surrogates, "alpha": self.alpha,
+            "statistic": {k: (finite(v) if isinstance(v, float) else v) for k, v in self.statistic.items()},
+            "surrogate_method": self.surrogate_method,
+            "surrogate_statistics": [float(v) for v in self.surrogate_statistics],
+            "exponent_interval": (None if self.exponent is None or self.uncertainty is None
+                                  or not math.isfinite(self.uncertainty)
+                                  else [self.exponent - self.z * self.uncertainty,
+                                        self.exponent + self.z * self.uncertainty]),
+            "surrogates": self.surrogates, "wall_s": self.wall_s, "warnings": list(self.warnings),
+        }
+
+
+def prediction_error(x, dim: int, delay: int, horizon: int, *, neighbours: int = NEIGHBOURS, theiler: int = 0,
+                     references=None) -> float:
+    """Normalised error of the local-constant predictor ``horizon`` samples ahead.
+
+    Each reference delay vector ``X_i`` is predicted by the mean of the
+    values ``horizon`` samples after its ``neighbours`` nearest neighbours
+    (Euclidean, outside the Theiler window, among the vectors whose future
+    exists). The error is the RMS over references and channels of the
+    prediction error, each channel in units of its standard deviation
+    (1 means no better than the mean).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, c)
+    dim, delay, horizon : int
+    neighbours, theiler : int
+    references : ndarray of int, optional
+        Vector indices predicted (default: at most :data:`MAX_REFERENCES`,
+        evenly spread).
+
+    Returns
+    -------
+    float
+
+    References
+    ----------
+    .. [1] H. Kantz, T. Schreiber, "Nonlinear Time Series Analysis" (2004), Sect. 4.2.
+    """
+    z, _ = standardised(as_multivariate(x))
+    X = delay_vectors(z, dim, delay)
+    span = (dim - 1) * delay
+    n_cand = X.shape[0] - horizon
+    if n_cand < neighbours + 2 * theiler + 2:
+        raise DataError(f"a prediction {horizon} samples ahead with dim={dim}, delay={delay} and theiler={theiler} "
+                        f"needs a longer series than {z.shape[0]} samples")
+    refs = default_references(n_cand) if references is None else np.asarray(references, dtype=np.intp)
+    _, j = theiler_neighbours(X, neighbours, theiler, queries=refs, n_candidates=n_cand)
+    ok = np.all(j >= 0, axis=1)
+    pred = z[j[ok] + span + horizon].mean(axis=1)  # (refs, c)
+    err = z[refs[ok] + span + horizon] - pred
+    return float(np.sqrt(np.mean(err * err)))
+
+
+def default_references(n_candidates: int) -> np.ndarray:
+    """At most :data:`MAX_REFERENCES` evenly spread indices in ``0 .. n_candidates - 1``."""
+    return np.unique(np.linspace(0, n_candidates - 1, min(n_candidates, MAX_REFERENCES)).round().astype(np.intp))
+
+
+def fallback_embedding(x, dim: int | None = None, delay: int | None = None) -> tuple[int, int, str]:
+    """The embedding the test uses when the estimate has none (its automatic choice failed).
+
+    The delay: the autocorrelation's ``1/e`` lag (else 1); the dimension:
+    false nearest neighbours, else :data:`FALLBACK_DIM`. Several channels:
+    ``dim = delay = 1``.
+    """
+    arr = as_multivariate(x)
+    if arr.shape[1] > 1:
+        return dim or 1, delay or 1, "several observables: the channels are the state"
+    how = []
+    if delay is None:
+        try:
+            delay = choose_delay(arr[:, 0]).delay
+        except EstimatorFailure:
+            delay, _ = 1, how.append("delay 1 (the autocorrelation stays above 1/e)")
+    if dim is None:
+        try:
+            dim = choose_dimension(arr[:, 0], delay).dim
+        except EstimatorFailure:
+            dim, _ = FALLBACK_DIM, how.append(f"dim {FALLBACK_DIM} (no dimension met the fnn criterion)")
+    return dim, delay, "; ".join(how) or "automatic"
+
+
+def decide(p_value: float | None, alpha: float, exponent: float | None, uncertainty: float | None,
+           z: float = POSITIVE_Z, estimate_error: str | None = None) -> tuple[str, str]:
+    """The verdict and its one-line reason from the p-value and the exponent's interval (module docstring)."""
+    if p_value is None:
+        return "undecided", "the surrogate test could not be run"
+    if p_value > alpha:
+        return ("not distinguishable from linear noise",
+                f"the prediction error of the data is within that of linear surrogates (p = {p_value:.3g} > {alpha:g})")
+    rejected = f"the data are more predictable than linear surrogates (p = {p_value:.3g} <= {alpha:g})"
+    if exponent is None or uncertainty is None or not math.isfinite(uncertainty):
+        why = f": {estimate_error.split(';')[0]}" if estimate_error else ""
+        return "undecided", f"{rejected}, but the estimator gave no exponent with an uncertainty{why}"
+    low = exponent - z * uncertainty
+    if low > 0:
+        return "chaotic", f"{rejected}, and the largest exponent is positive: {exponent:.4g} +- {z:g} x {uncertainty:.2g}"
+    return ("nonlinear, chaos not shown",
+            f"{rejected}, but the largest exponent {exponent:.4g} +- {z:g} x {uncertainty:.2g} is not positive beyond "
+            "its uncertainty (periodic, quasi-periodic or otherwise nonlinear, not shown chaotic)")
+
+
+def chaos_test(x, exponent: float | None = None, uncertainty: float | None = None, *, dim: int | None = None,
+               delay: int | None = None, estimate_error: str | None = None, n_surrogates: int = N_SURROGATES,
+               rng: np.random.Generator | None = None, seed: int | None = None, alpha: float = ALPHA,
+               neighbours: int = NEIGHBOURS, groups=None) -> ChaosTest:
+    """Test a series against linear-noise surrogates and combine the result with its exponent's interval.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, c)
+        The series the exponent was estimated from (several channels get
+        multivariate surrogates that keep the cross-spectra).
+    exponent, uncertainty : float, optional
+        The largest exponent and its standard uncertainty (``None``: the
+        estimator gave none; see ``estimate_error``).
+    dim, delay : int, optional
+        The estimate's embedding; ``None``: :func:`fallback_embedding`.
+    estimate_error : str, optional
+        Why the estimator gave no exponent.
+    n_surrogates : int
+    rng : numpy.random.Generator, optional
+        Source of the surrogates' phases; default ``numpy.random.default_rng(seed)``.
+    seed : int, optional
+        Recorded in the result (and seeds the default ``rng``).
+    alpha : float
+        Significance level (one-sided).
+    neighbours : int
+        Of the local-constant predictor.
+    groups : list of array_like of int, optional
+        Channels predicted together (each group is one state, e.g. one
+        window of a field); the statistic is the mean of the groups'
+        errors. Default: all channels, one group. The surrogates are made
+        of all channels together, so that the cross-spectra between groups
+        are kept too.
+
+    Returns
+    -------
+    ChaosTest
+
+    Raises
+    ------
+    DataError
+        For input an estimator would refuse (NaN, constant), or
+        ``n_surrogates < 1``.
+
+    References
+    ----------
+    .. [1] J. Theiler et al., Physica D 58, 77 (1992).
+    .. [2] T. Schreiber, A. Schmitz, Phys. Rev. Lett. 77, 635 (1996).
+    .. [3] D. Prichard, J. Theiler, Phys. Rev. Lett. 73, 951 (1994).
+    .. [4] H. Kantz, T. Schreiber, "Nonlinear Time Series Analysis" (2004), chapter 7.
+    """
+    t0 = time.perf_counter()
+    arr = as_multivariate(x)
+    n_surrogates = check_int(n_surrogates, "n_surrogates")
+    alpha = check_positive(alpha, "alpha")
+    neighbours = check_int(neighbours, "neighbours")
+    rng = np.random.default_rng(seed) if rng is None else rng
+    multi = arr.shape[1] > 1
+    method = "multivariate IAAFT" if multi else "IAAFT"
+    auto_dim, auto_delay, how = fallback_embedding(arr, dim, delay)
+    start, stop = end_matched(arr[:MAX_TEST_SAMPLES], lag=auto_delay)
+    sub = arr[start:stop]
+    theiler = min(max(mean_period(sub[:, c]) for c in range(sub.shape[1])), sub.shape[0] // 10)
+    horizon = auto_delay
+    stat = {"name": "local-constant prediction error" + ("" if groups is None else f" (mean of {len(groups)} groups)"),
+            "value": None, "dim": auto_dim, "delay": auto_delay,
+            "horizon": horizon, "neighbours": neighbours, "theiler": int(theiler), "n_references": 0,
+            "embedding_choice": "the estimate's" if (dim is not None and delay is not None) else how}
+    info = {"end_matched": [start, stop], "max_iterations": None, "max_spectrum_mismatch": None, "seed": seed}
+    n_cand = sub.shape[0] - (auto_dim - 1) * auto_delay - horizon
+    refs = default_references(max(n_cand, 0)) if n_cand > 0 else np.zeros(0, dtype=np.intp)
+    if refs.size < MIN_REFERENCES or n_cand < neighbours + 2 * theiler + 2:
+        verdict, reason = "undecided", (f"too short for the test: {sub.shape[0]} samples give {refs.size} predictions "
+                                        f"{horizon} samples ahead in dim={auto_dim}, delay={auto_delay} "
+                                        f"(at least {MIN_REFERENCES} needed)")
+        return ChaosTest(verdict, reason, None, n_surrogates, alpha, stat, method, np.zeros(0), exponent, uncertainty,
+                         surrogates=info, wall_s=time.perf_counter() - t0)
+    opts = dict(neighbours=neighbours, theiler=int(theiler), references=refs)
+    groups = [np.arange(sub.shape[1])] if groups is None else [np.asarray(g, dtype=np.intp) for g in groups]
+
+    def statistic(y):
+        y = y[:, None] if y.ndim == 1 else y
+        return float(np.mean([prediction_error(y[:, g], auto_dim, auto_delay, horizon, **opts) for g in groups]))
+
+    value = statistic(sub)
+    surr = iaaft(sub if multi else sub[:, 0], n_surrogates, rng)
+    values = np.sort([statistic(s) for s in surr.values])
+    p = (1 + int(np.sum(values <= value))) / (n_surrogates + 1)
+    stat.update(value=value, n_references=int(refs.size))
+    info.update(max_iterations=int(surr.iterations.max()), max_spectrum_mismatch=float(surr.spectrum_mismatch.max()))
+    verdict, reason = decide(p, alpha, exponent, uncertainty, POSITIVE_Z, estimate_error)
+    warnings = []
+    worst = info["max_spectrum_mismatch"]
+    if worst > SPECTRUM_MISMATCH_WARNING:
+        warnings.append(f"the surrogates match the data's Fourier amplitudes only to {worst:.0%} (IAAFT cannot do "
+                        "better for a strongly non-Gaussian distribution): a rejection may come from that mismatch "
+                        "rather than from nonlinear structure")
+    return ChaosTest(verdict, reason, p, n_surrogates, alpha, stat, method, values, exponent, uncertainty,
+                     surrogates=info, wall_s=time.perf_counter() - t0, warnings=warnings)
+
+
+@dataclass
+class TestedEstimate:
+    """An estimate from data with its chaos test (:func:`estimate_with_test`).
+
+    Attributes
+    ----------
+    method : str
+        ``"rosenstein"``, ``"kantz"`` or ``"spectrum"``.
+    result : LargestExponentResult or DataSpectrumResult or None
+        ``None`` when the estimator found nothing to estimate (see :attr:`error`).
+    error : str or None
+        Why the estimator gave no exponent (an :class:`analysis.validation.EstimatorFailure`).
+    chaos_test : ChaosTest
+    """
+
+    method: str
+    result: object
+    error: str | None
+    chaos_test: ChaosTest
+
+    @property
+    def verdict(self) -> str:
+        return self.chaos_test.verdict
+
+
+METHODS = ("rosenstein", "kantz", "spectrum")
+
+
+def estimate_with_test(x, method: str = "rosenstein", *, n_surrogates: int = N_SURROGATES, seed: int | None = None,
+                       rng: np.random.Generator | None = None, alpha: float = ALPHA, **options) -> TestedEstimate:
+    """The default estimate of a series and its chaos test, as ``stchaos estimate`` runs them.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, c)
+    method : {"rosenstein", "kantz", "spectrum"}
+        :func:`analysis.rosenstein.rosenstein`, :func:`analysis.kantz.kantz`,
+        or :func:`analysis.local_linear_spectrum.lyapunov_spectrum_from_data`.
+    n_surrogates, seed, rng, alpha :
+        As :func:`chaos_test`.
+    **options
+        Passed to the estimator (``dt``, ``dim``, ``delay``, ...).
+
+    Returns
+    -------
+    TestedEstimate
+        An estimator that found no structure to estimate (white noise: no
+        embedding dimension, no linear region) gives ``result=None`` and
+        its reason; the test still runs, so noise gets its verdict.
+
+    Raises
+    ------
+    DataError
+        For input the estimator refuses (NaN, constant, too short, impossible
+        parameters).
+    """
+    if method not in METHODS:
+        raise DataError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "spectrum":
+        from analysis.local_linear_spectrum import lyapunov_spectrum_from_data as estimator
+    elif method == "kantz":
+        from analysis.kantz import kantz as estimator
+    else:
+        from analysis.rosenstein import rosenstein as estimator
+    n_surrogates = check_int(n_surrogates, "n_surrogates")
+    try:
+        res, error = estimator(x, **options), None
+    except EstimatorFailure as err:
+        res, error = None, str(err)
+    if res is None:
+        exponent = unc = None
+        dim, delay = options.get("dim"), options.get("delay")
+    elif method == "spectrum":
+        exponent, unc = float(res.exponents[0]), float(res.stderr[0])
+        dim, delay = res.embedding.dim, res.embedding.delay
+    else:
+        exponent, unc = res.exponent, res.uncertainty
+        dim, delay = res.embedding.dim, res.embedding.delay
+    test = chaos_test(x, exponent, unc, dim=dim, delay=delay, estimate_error=error, n_surrogates=n_surrogates,
+                      rng=rng, seed=seed, alpha=alpha)
+    return TestedEstimate(method=method, result=res, error=error, chaos_test=test)

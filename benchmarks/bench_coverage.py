@@ -1,0 +1,307 @@
+"""Benchmark: how often the stated interval of a time-series estimate covers the true exponent.
+
+For each system and seed a series is made (its own initial state and, for
+the noisy logistic map, its own noise), the estimator runs with every
+choice automatic, and the interval ``exponent +- 2 uncertainty`` (about
+95 %) either covers the true largest exponent or not. Reported per system
+and method: the coverage (with its 95 % Wilson interval over the seeds),
+the mean width of the interval, the mean exponent and its spread over the
+seeds, and how many estimates failed. An honest interval covers about 95 %
+of the time; much less means its uncertainty is too small.
+
+Systems (5000 samples each) and where their true exponents come from:
+
+- logistic map, r = 4: ln 2 (exact); clean, and with observational noise
+  of standard deviation 1e-3;
+- Hénon x (a = 1.4, b = 0.3): 0.41922 per iteration (J. C. Sprott, "Chaos
+  and Time-Series Analysis", Oxford 2003; docs/references.md);
+- Lorenz-63 x, dt = 0.01 (stchaos's RK4): 0.9056 per time unit (Sprott);
+- Rössler x (a = b = 0.2, c = 5.7), sampled every 0.1 (RK4, dt 0.01):
+  0.0714 per time unit (Sprott) -- the defaults were not tuned on it;
+- Mackey-Glass, dx/dt = 0.2 x(t-17) / (1 + x(t-17)^10) - 0.1 x, sampled
+  every time unit (Heun's method, step 0.1, the history on the same grid):
+  the system and parameters of J. D. Farmer, Physica D 4, 366 (1982). Its
+  exponent depends a little on the discretisation, so the truth for these
+  series is computed here by tangent propagation of the same Heun scheme
+  (Benettin renormalisation of the tangent history over t = 10^5: 0.0052
+  per time unit) -- the defaults were not tuned on it either.
+
+And series that are not chaotic (``--systems`` names them; they run the
+chaos test, since there is no exponent to cover): iid noise, AR(1) with
+phi = 0.95, a sine with 10 % noise (126 samples per period), and
+sin(t) + sin(sqrt(2) t) (dt 0.05). Reported: how often each verdict came
+out; "chaotic" should never, and a rejection of the linear-noise null
+about 5 % of the time for the two linear ones.
+
+Run (the full study, about an hour on 2 cores with every method):
+
+    PYTHONPATH=. .venv/bin/python benchmarks/bench_coverage.py --seeds 20
+
+a quick check: ``--seeds 3 --methods rosenstein``. ``--systems`` and
+``--methods`` take comma-separated names; ``--chaos-test`` also tallies the
+chaos test's verdicts (39 surrogates each: slower). Prints one JSON object
+(``--out FILE`` also writes it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+from analysis.chaos_test import estimate_with_test
+from analysis.validation import EstimatorFailure
+from solvers.schemes import make_stepper
+from stchaos.models.systems import get_system
+
+N = 5000
+MG_TAU, MG_STEP = 17.0, 0.1
+
+
+def logistic(seed, noise=0.0):
+    rng = np.random.default_rng(seed)
+    x = np.empty(N + 100)
+    x[0] = rng.uniform(0.05, 0.95)
+    for i in range(1, x.size):
+        x[i] = 4.0 * x[i - 1] * (1.0 - x[i - 1])
+    return x[100:] + noise * rng.standard_normal(N), None
+
+
+def henon(seed):
+    rng = np.random.default_rng(seed)
+    x, y = rng.uniform(-0.1, 0.1, 2)
+    out = np.empty(N + 1000)
+    for i in range(out.size):
+        x, y = 1.0 - 1.4 * x * x + y, 0.3 * x
+        out[i] = x
+    return out[1000:], None
+
+
+def flow_x(name, seed, dt, every, transient):
+    system = get_system(name)
+    stepper = make_stepper("rk4", system.kernels, dt)
+    y = system.initial_state(np.random.default_rng(seed))
+    stepper.advance(y, int(round(transient / dt)))
+    out = np.empty(N)
+    for i in range(N):
+        out[i] = y[0]
+        stepper.advance(y, every)
+    return out, dt * every
+
+
+def _mg_f(x, y):
+    return 0.2 * y / (1.0 + y ** 10) - 0.1 * x
+
+
+def _mg_fy(y):
+    return 0.2 * (1.0 - 9.0 * y ** 10) / (1.0 + y ** 10) ** 2
+
+
+def mackey_glass(seed, n=N, every=10, transient=2000.0):
+    """Heun's method on the grid of the delay (step tau / 170); a sample every ``every`` steps."""
+    lag = int(round(MG_TAU / MG_STEP))
+    rng = np.random.default_rng(seed)
+    hist = list(0.5 + rng.uniform(0.0, 1.0, lag + 1))  # x(t - tau) .. x(t)
+    h = MG_STEP
+    skip = int(round(transient / h))
+    out = np.empty(n)
+    k = 0
+    for step in range(skip + n * every):
+        x, y0, y1 = hist[-1], hist[-1 - lag], hist[-lag]
+        xt = x + h * _mg_f(x, y0)
+        hist.append(x + 0.5 * h * (_mg_f(x, y0) + _mg_f(xt, y1)))
+        hist.pop(0)
+        if step >= skip and (step - skip) % every == 0:
+            out[k] = hist[-1]
+            k += 1
+    return out, h * every
+
+
+def mackey_glass_exponent(t_total=1e5, seed=0) -> float:
+    """Largest exponent of the same Heun discretisation by its exact tangent (Benettin), per time unit."""
+    lag = int(round(MG_TAU / MG_STEP))
+    h = MG_STEP
+    rng = np.random.default_rng(seed)
+    x = list(0.5 + rng.uniform(0.0, 1.0, lag + 1))
+    d = list(rng.standard_normal(lag + 1))
+    for _ in range(int(2000 / h)):  # transient of the state
+        x0, y0, y1 = x[-1], x[-1 - lag], x[-lag]
+        xt = x0 + h * _mg_f(x0, y0)
+        x.append(x0 + 0.5 * h * (_mg_f(x0, y0) + _mg_f(xt, y1)))
+        x.pop(0)
+    total, steps = 0.0, int(t_total / h)
+    for step in range(1, steps + 1):
+        x0, y0, y1 = x[-1], x[-1 - lag], x[-lag]
+        d0, e0, e1 = d[-1], d[-1 - lag], d[-lag]
+        xt = x0 + h * _mg_f(x0, y0)
+        dt_ = d0 + h * (-0.1 * d0 + _mg_fy(y0) * e0)
+        x.append(x0 + 0.5 * h * (_mg_f(x0, y0) + _mg_f(xt, y1)))
+        d.append(d0 + 0.5 * h * (-0.1 * d0 + _mg_fy(y0) * e0 - 0.1 * dt_ + _mg_fy(y1) * e1))
+        x.pop(0)
+        d.pop(0)
+        if step % lag == 0:
+            norm = math.sqrt(sum(v * v for v in d))
+            total += math.log(norm)
+            d = [v / norm for v in d]
+    return total / (steps * h)
+
+
+def null_series(kind, seed):
+    rng = np.random.default_rng(seed)
+    if kind == "noise":
+        return rng.standard_normal(N), None
+    if kind == "ar1":
+        e = rng.standard_normal(N + 500)
+        x = np.empty_like(e)
+        x[0] = e[0]
+        for i in range(1, e.size):
+            x[i] = 0.95 * x[i - 1] + e[i]
+        return x[500:], None
+    t = 0.05 * np.arange(N) + rng.uniform(0, 100)
+    if kind == "sine":
+        return np.sin(t) + 0.1 * rng.standard_normal(N), 0.05
+    return np.sin(t) + np.sin(np.sqrt(2.0) * t), 0.05
+
+
+#: not chaotic: the verdicts are tallied (there is no exponent to cover)
+NULL_SYSTEMS = {"iid_noise": "noise", "ar1": "ar1", "noisy_sine": "sine", "quasi_periodic": "quasi"}
+
+SYSTEMS = {
+    "logistic": (lambda s: logistic(s), math.log(2.0), "exact"),
+    "logistic_noise": (lambda s: logistic(s, 1e-3), math.log(2.0), "exact (noise 1e-3)"),
+    "henon": (henon, 0.41922, "Sprott 2003"),
+    "lorenz_x": (lambda s: flow_x("lorenz63", s, 0.01, 1, 100.0), 0.9056, "Sprott 2003"),
+    "rossler_x": (lambda s: flow_x("rossler", s, 0.01, 10, 500.0), 0.0714, "Sprott 2003"),
+    "mackey_glass": (mackey_glass, None, "tangent of the same discretisation (computed here)"),
+}
+METHODS = ("rosenstein", "kantz", "spectrum")
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> list[float]:
+    """95 % Wilson score interval of a binomial proportion ``k / n``."""
+    if n == 0:
+        return [0.0, 1.0]
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return [centre - half, centre + half]
+
+
+def one(system: str, method: str, seed: int, truth: float, chaos: bool) -> dict:
+    make = SYSTEMS[system][0]
+    x, dt = make(seed)
+    t0 = time.perf_counter()
+    try:
+        if chaos:
+            tested = estimate_with_test(x, method, dt=dt, seed=seed)
+            res, verdict = tested.result, tested.verdict
+        else:
+            res, verdict = _estimator(method)(x, dt=dt), None
+    except EstimatorFailure as err:
+        return {"seed": seed, "failed": str(err), "wall_s": time.perf_counter() - t0}
+    if res is None:
+        return {"seed": seed, "failed": tested.error, "verdict": verdict, "wall_s": time.perf_counter() - t0}
+    lam, u = (float(res.exponents[0]), float(res.stderr[0])) if method == "spectrum" else (res.exponent,
+                                                                                          res.uncertainty)
+    return {"seed": seed, "exponent": lam, "uncertainty": u, "covers": bool(abs(lam - truth) <= 2 * u),
+            "verdict": verdict, "wall_s": time.perf_counter() - t0}
+
+
+def _estimator(method):
+    if method == "spectrum":
+        from analysis.local_linear_spectrum import lyapunov_spectrum_from_data
+
+        return lyapunov_spectrum_from_data
+    if method == "kantz":
+        from analysis.kantz import kantz
+
+        return kantz
+    from analysis.rosenstein import rosenstein
+
+    return rosenstein
+
+
+def summary(runs: list[dict]) -> dict:
+    ok = [r for r in runs if "exponent" in r]
+    k = sum(r["covers"] for r in ok)
+    lam = np.array([r["exponent"] for r in ok])
+    out = {"n_seeds": len(runs), "n_failed": len(runs) - len(ok), "covered": k,
+           "coverage": k / len(ok) if ok else None, "coverage_interval_95": wilson(k, len(ok)),
+           "mean_width": float(np.mean([4 * r["uncertainty"] for r in ok])) if ok else None,
+           "mean_exponent": float(lam.mean()) if ok else None,
+           "spread_over_seeds": float(lam.std(ddof=1)) if lam.size > 1 else None,
+           "wall_s": float(sum(r["wall_s"] for r in runs))}
+    verdicts = [r.get("verdict") for r in runs if r.get("verdict")]
+    if verdicts:
+        out["verdicts"] = {v: verdicts.count(v) for v in sorted(set(verdicts))}
+    return out
+
+
+def null_study(name: str, method: str, seeds: int) -> dict:
+    verdicts, rejected, wall = [], 0, 0.0
+    for seed in range(seeds):
+        x, dt = null_series(NULL_SYSTEMS[name], seed)
+        t0 = time.perf_counter()
+        tested = estimate_with_test(x, method, dt=dt, seed=seed)
+        wall += time.perf_counter() - t0
+        verdicts.append(tested.verdict)
+        p = tested.chaos_test.p_value
+        rejected += p is not None and p <= tested.chaos_test.alpha
+    return {"n_seeds": seeds, "verdicts": {v: verdicts.count(v) for v in sorted(set(verdicts))},
+            "rejected_null": rejected, "called_chaotic": verdicts.count("chaotic"), "wall_s": wall}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--systems", default=",".join([*SYSTEMS, *NULL_SYSTEMS]))
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--chaos-test", action="store_true", help="also run the chaos test and tally its verdicts")
+    ap.add_argument("--out", metavar="FILE.json")
+    args = ap.parse_args(argv)
+    systems = [s for s in args.systems.split(",") if s]
+    methods = [m for m in args.methods.split(",") if m]
+    for name in systems:
+        if name not in SYSTEMS and name not in NULL_SYSTEMS:
+            ap.error(f"unknown system {name!r}; choose from {', '.join([*SYSTEMS, *NULL_SYSTEMS])}")
+    for m in methods:
+        if m not in METHODS:
+            ap.error(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    report = {"n_samples": N, "interval": "exponent +- 2 uncertainty", "systems": {}}
+    for name in [s for s in systems if s in NULL_SYSTEMS]:
+        report["systems"][name] = {"truth": None, "methods": {}}
+        for m in methods:
+            r = null_study(name, m, args.seeds)
+            report["systems"][name]["methods"][m] = r
+            print(f"# {name:15s} {m:10s} not chaotic: called chaotic {r['called_chaotic']}/{args.seeds}, null rejected "
+                  f"{r['rejected_null']}/{args.seeds}, verdicts {r['verdicts']}, {r['wall_s']:.0f} s", flush=True)
+    for name in [s for s in systems if s in SYSTEMS]:
+        truth = SYSTEMS[name][1]
+        if truth is None:  # Mackey-Glass: computed from the same discretisation
+            t0 = time.perf_counter()
+            truth = mackey_glass_exponent()
+            print(f"# mackey_glass: true exponent {truth:.5f} per time unit ({time.perf_counter() - t0:.0f} s)",
+                  flush=True)
+        entry = {"truth": truth, "truth_source": SYSTEMS[name][2], "methods": {}}
+        for m in methods:
+            runs = [one(name, m, seed, truth, args.chaos_test) for seed in range(args.seeds)]
+            entry["methods"][m] = {**summary(runs), "runs": runs}
+            s = entry["methods"][m]
+            cov = "n/a" if s["coverage"] is None else f"{s['coverage']:.2f}"
+            width = "n/a" if s["mean_width"] is None else f"{s['mean_width']:.3g}"
+            mean = "n/a" if s["mean_exponent"] is None else f"{s['mean_exponent']:.4g}"
+            print(f"# {name:15s} {m:10s} truth {truth:.4g}: coverage {cov} ({s['covered']}/{s['n_seeds'] - s['n_failed']}),"
+                  f" mean width {width}, mean {mean}, failed {s['n_failed']}, {s['wall_s']:.0f} s", flush=True)
+        report["systems"][name] = entry
+    text = json.dumps(report, allow_nan=False)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
