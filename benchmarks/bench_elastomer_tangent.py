@@ -29,7 +29,7 @@ interleaved with the current one: DIR holds ``old_elastomer.py`` and
 ``solvers/banded.py`` whose imports are rewritten to import each other
 (``from old_banded import``; ``from stchaos.models.systems.base import``;
 ``from solvers.jit/steppers/system import``) and whose scheme is renamed
-(``name = "imex_before"``), as docs/notes/elastomer_perf.md shows.
+(``name = "imex_before"``), as docs/cost.md shows.
 
 Timings are medians over repeats of the thread's CPU time (``time.thread_time``),
 which a machine shared with other jobs inflates less than wall time (that is

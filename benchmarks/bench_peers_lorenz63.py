@@ -89,7 +89,7 @@ PRUNE_MARGIN = 1.25
 INSTALL_HINT = ("python3 -m venv /tmp/peers-venv && /tmp/peers-venv/bin/pip install -e . jitcode lyapynov, "
                 "then run this script with /tmp/peers-venv/bin/python")
 
-#: The cheapest settings that reached the target in ``--search`` on this machine (see docs/notes/peers.md).
+#: The cheapest settings that reached the target in ``--search`` on this machine (see docs/benchmarks.md).
 SETTINGS = {
     "stchaos": {"dt": 0.02, "qr": 1.0, "T": 5000.0},
     "jitcode": {"integrator": "dop853", "tol": 1e-6, "qr": 0.5, "T": 5000.0},

@@ -13,7 +13,7 @@ unstable, B' < 0, at B <= 4), B = 2, 4, 8.
 
 * catch bond: n = 256, fourth-order stencils, dt = 5e-4 (the paper's step;
   the scene's n = 128, second order, dt = 1e-3 does not form the pulse:
-  docs/notes/phase_diagram.md), run to t = 50, window [40, 50], one
+  docs/phase-diagrams.md), run to t = 50, window [40, 50], one
   exponent over T = 60 after 10 of alignment for time-dependent states;
 * slip bond: the wavetrain scene's numerics (n = 128, second order,
   dt = 2e-3, the paper's step), run to t = 60, window [50, 60], one

@@ -259,22 +259,51 @@ def test_every_link_resolves(page):
 
 # --- nothing points outside the repository ---------------------------------------------------------------------
 
-#: the team's notes that lived beside the repository: a clone has none of them
-OUTSIDE = re.compile(r"\.\./shared|(?<![\w.-])shared/|\b(?:MODEL|REFERENCES|DESIGN)\.md\b|(?<![\w/.-])paper/")
+#: a path that climbs out of the folder it is written in (``../x``), and a document named by file name
+ESCAPE = re.compile(r"(?<![\w.])((?:\.\./)+[\w./-]*)")
+DOCUMENT = re.compile(r"(?<![\w/.-])([\w/.-]*[A-Za-z_]\w*\.(?:md|tex))\b")
+
+
+def _documents() -> set[str]:
+    """Every Markdown or TeX file of the repository, by name and by path from the root."""
+    files = [p for p in ROOT.rglob("*") if p.suffix in (".md", ".tex") and ".git" not in p.parts
+             and ".venv" not in p.parts]
+    return {p.name for p in files} | {str(p.relative_to(ROOT)) for p in files}
+
+
+def outside_pointers(line: str, where: Path, documents: set[str]) -> list[str]:
+    """What ``line`` (of the file ``where``) points at outside the repository: a ``../`` path that leaves it,
+    or a document (``*.md``, ``*.tex``) that no file of the repository is."""
+    out = []
+    for target in ESCAPE.findall(line):
+        dest = (where.parent / target).resolve()
+        if not dest.is_relative_to(ROOT):
+            out.append(target)
+    for name in DOCUMENT.findall(line):
+        if name not in documents and Path(name).name not in documents and name not in out:
+            out.append(name)
+    return out
+
+
 def test_no_file_points_outside_the_repository():
+    documents = _documents()
     this = Path(__file__).resolve()
     hits = []
     for path in _tracked_text_files():
-        if path.resolve() == this:  # the pattern itself
+        if path.resolve() == this:  # its examples point outside on purpose
             continue
         for i, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
-            if OUTSIDE.search(line):
-                hits.append(f"{path.relative_to(ROOT)}:{i}: {line.strip()[:100]}")
-    assert not hits, ("these lines point at notes outside the repository; write what they need into docs/ "
-                      "(model.md, references.md, galerkin.md, ...) and point there:\n" + "\n".join(hits))
+            found = outside_pointers(line, path, documents)
+            if found:
+                hits.append(f"{path.relative_to(ROOT)}:{i}: {', '.join(found)}: {line.strip()[:100]}")
+    assert not hits, ("these lines point at notes outside the repository (a clone has none of them); write what "
+                      "they need into docs/ (model.md, references.md, galerkin.md, ...) and point there:\n"
+                      + "\n".join(hits))
 
 
-def test_the_outside_pattern():
-    assert OUTSIDE.search("see ../shared/MODEL.md") and OUTSIDE.search("REFERENCES.md, Hénon row")
-    assert OUTSIDE.search("verbatim in ``shared/paper/galerkin.tex``") and OUTSIDE.search("see DESIGN.md")
-    assert not OUTSIDE.search("docs/model.md, the shared trajectory, a paper's figure, docs/references.md")
+def test_the_outside_rules():
+    here, docs = ROOT / "docs" / "numerics.md", {"model.md", "docs/model.md", "README.md"}
+    assert outside_pointers("see ../../team/NOTES.md", here, docs) == ["../../team/NOTES.md"]
+    assert outside_pointers("verbatim in ``notes/derivation.tex``", here, docs) == ["notes/derivation.tex"]
+    assert outside_pointers("see [the model](model.md) and ../README.md", here, docs) == []
+    assert outside_pointers("a shared trajectory, a paper's figure", here, docs) == []

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import importlib
 import os
 import re
@@ -75,6 +76,18 @@ def build_parser() -> argparse.ArgumentParser:
     for name in COMMANDS:
         importlib.import_module(f"stchaos.cli.commands.{name}").register(sub)
     return parser
+
+
+def warn(command: str, warnings) -> None:
+    """One line on stderr per warning of a result, in the words of the command line (settings as its flags)."""
+    flags = _flags_of(command)
+    for w in warnings or ():
+        print(f"stchaos {command}: warning: {in_flags(w, flags)}", file=sys.stderr)
+
+
+@functools.lru_cache(maxsize=None)
+def _flags_of(command: str) -> dict[str, str]:
+    return option_names(build_parser(), command)
 
 
 def option_names(parser: argparse.ArgumentParser, command: str) -> dict[str, str]:

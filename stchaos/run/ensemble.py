@@ -34,6 +34,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -163,8 +164,6 @@ def ensemble_spectrum(target, params: dict | None = None, *, members: int = 4, m
     done: dict[int, EnsembleMember] = {}
     if out is not None:
         storage.check_writable(out, storage.ensemble.KIND)
-        from pathlib import Path
-
         if Path(out).exists():
             old, done = storage.read_ensemble(out)
             if old != record:

@@ -194,13 +194,9 @@ def print_estimate(d: dict) -> None:
 
 def print_warnings(warnings) -> None:
     """One line on stderr per warning, in the words of the command line."""
-    import sys
+    from stchaos.cli import warn
 
-    from stchaos.cli import build_parser, in_flags, option_names
-
-    flags = option_names(build_parser(), "estimate")
-    for w in warnings or ():
-        print(f"stchaos estimate: warning: {in_flags(w, flags)}", file=sys.stderr)
+    warn("estimate", warnings)
 
 
 def run(args) -> int:

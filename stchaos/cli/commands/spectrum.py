@@ -133,11 +133,9 @@ def run(args) -> int:
 
 def print_warnings(warnings) -> None:
     """One line on stderr per warning of the result (convergence, QR interval, sum check), in flags."""
-    from stchaos.cli import build_parser, in_flags, option_names
+    from stchaos.cli import warn
 
-    flags = option_names(build_parser(), "spectrum")
-    for w in warnings:
-        print(f"stchaos spectrum: warning: {in_flags(w, flags)}", file=sys.stderr)
+    warn("spectrum", warnings)
 
 
 def run_ensemble(args) -> int:
@@ -166,11 +164,7 @@ def run_ensemble(args) -> int:
     finally:
         progress.close()
     d = res.to_dict()
-    from stchaos.cli import build_parser, in_flags, option_names
-
-    flags = option_names(build_parser(), "spectrum")
-    for w in d["warnings"]:
-        print(f"stchaos spectrum: warning: {in_flags(w, flags)}", file=sys.stderr)
+    print_warnings(d["warnings"])
     for m in d["ensemble"]["members"]:
         if m["status"] != "complete":
             print(f"stchaos spectrum: warning: member {m['index']} (seed {m['seed']}) failed: {m['status']}",

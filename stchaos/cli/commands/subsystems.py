@@ -177,11 +177,9 @@ def _run_tangent(args) -> int:
                                initial_state=storage.last_state(args.initial) if args.initial else None)
     finally:
         progress.close()
-    for w in d.get("warnings", ()):  # the windows' convergence diagnostics (settings named as keywords)
-        from stchaos.cli import build_parser, in_flags, option_names
+    from stchaos.cli import warn
 
-        print(f"stchaos subsystems: warning: {in_flags(w, option_names(build_parser(), 'subsystems'))}",
-              file=sys.stderr)
+    warn("subsystems", d.get("warnings"))  # the windows' convergence diagnostics (settings named as keywords)
     if args.plot:
         plot_subsystems(d, args.plot)
     if args.rescaled_plot:
