@@ -63,7 +63,10 @@ Two checks beside them concern the exponents rather than their error bars:
   ``ln(1e8)`` (:data:`QR_SPREAD_LIMIT`), the tangent block propagated over
   one interval has a condition number above 1e8, and the smallest
   ``log|R_kk|`` keeps fewer than 8 of the 16 digits: the last exponents
-  measure round-off, not dynamics;
+  measure round-off, not dynamics. Given the local exponents, it judges on
+  the :data:`QR_SPREAD_PERCENTILE` th percentile of the spread of single
+  intervals, which bursts of the local exponents push above the mean
+  exponents' spread;
 * :func:`sum_check_ok`: the sum of a full spectrum against the mean
   divergence along the same trajectory, within :data:`SUM_CHECK_RELATIVE`
   of ``|mean divergence|`` (or :data:`SUM_CHECK_ABSOLUTE` where that is
@@ -101,6 +104,12 @@ REGIME_LEVEL = 0.01
 QR_SPREAD_LIMIT = math.log(1e8)
 #: the suggested interval keeps the spread per interval at this fraction of the limit
 QR_SAFETY = 0.5
+#: percentile of the single intervals' spread that the QR-interval check judges on, when it has the local
+#: exponents. The full kymchaos spectrum (512 exponents, dt 2e-3) passed on the mean exponents at tau 0.018
+#: (spread 12.8) with 16 % of its intervals beyond the limit (95th percentile 39.7) and its bottom eight exponents
+#: off by up to 1.9 % against tau 0.004 (95th percentile 9.4, the interval this percentile suggests); at tau
+#: 0.036 by up to 13 % (docs/extensive-chaos.md, "The QR interval")
+QR_SPREAD_PERCENTILE = 95.0
 #: a full spectrum's sum may differ from the mean divergence by this fraction of |mean divergence|. Measured on
 #: correct runs (benchmarks/bench_sum_check.py, table in docs/numerics.md): rk4 and rk38 below 1e-5 at the default
 #: dt; heun lorenz63 dt 0.01: 5.5e-3; imex elastomer (segregated, n 16, dt 2e-3): 2.2e-3; map henon: 0. A tangent
@@ -350,7 +359,7 @@ def diagnose(local_exponents, interval_time: float, *, n_batches: int = 20,
                        error_method=method, n_intervals=n, interval_time=tau)
 
 
-def qr_interval_check(exponents, interval_time: float, step: float | None = None) -> dict:
+def qr_interval_check(exponents, interval_time: float, step: float | None = None, local_exponents=None) -> dict:
     """Whether the QR interval is short enough for the spread of the requested exponents.
 
     Over one interval ``tau`` the tangent vectors' lengths part by
@@ -358,33 +367,75 @@ def qr_interval_check(exponents, interval_time: float, step: float | None = None
     the last exponents keep fewer than half of the 16 digits of the
     arithmetic and measure round-off.
 
+    What parts the vectors within one interval is that interval's own
+    spread, ``(max_j - min_j) log|R_jj|`` over the exponents, i.e. ``tau``
+    times the range of its local exponents. Where the local exponents burst
+    (stiff modes that switch on in events) single intervals spread much
+    more than the mean exponents do, and the mean check passes an interval
+    that loses the bottom exponents in the bursts. Given the local exponents,
+    the check therefore judges on the :data:`QR_SPREAD_PERCENTILE` th
+    percentile of the single intervals' spread (and on the mean spread, which
+    it rarely exceeds); without them, on the mean exponents alone.
+
     Parameters
     ----------
     exponents : array_like, shape (k,)
+        The mean exponents.
     interval_time : float
+        ``tau``.
     step : float, optional
         The time step: the suggested interval is a whole number of steps (at
         least one).
+    local_exponents : array_like, shape (n_intervals, k), optional
+        ``log|R_jj| / tau`` of each interval (rows with a non-finite entry
+        are left out).
 
     Returns
     -------
     dict
-        ``spread_per_interval`` ``(lambda_1 - lambda_k) tau``, ``limit``,
-        ``ok``, ``suggested_qr_time`` (the longest interval, in whole steps,
-        whose spread is at most :data:`QR_SAFETY` of the limit; None when
-        the interval is ok).
+        ``spread_per_interval`` ``(lambda_1 - lambda_k) tau`` of the mean
+        exponents, ``spread_per_interval_p95`` the percentile of the single
+        intervals' spread and ``share_beyond_limit`` the fraction of intervals
+        whose spread exceeds the limit (both None without local exponents),
+        ``limit``, ``ok`` (every judged spread within the limit),
+        ``suggested_qr_time`` (None when ok): the longest interval, in whole
+        steps, that brings the larger judged spread to :data:`QR_SAFETY` of
+        the limit, scaling it in proportion to the interval. For bursts
+        shorter than the interval that scaling is optimistic (a shorter
+        interval can still hold a whole burst): the run with the suggested
+        interval checks itself again.
+
+    References
+    ----------
+    .. [1] K. Geist, U. Parlitz, W. Lauterborn, Prog. Theor. Phys. 83, 875
+       (1990): the re-orthonormalisation interval against the spread of the
+       spectrum.
     """
     lam = np.asarray(exponents, dtype=float)
+    tau = float(interval_time)
     spread = float(lam.max() - lam.min()) if lam.size else 0.0
-    per = spread * float(interval_time)
-    ok = bool(per <= QR_SPREAD_LIMIT)
+    per = spread * tau
+    p95 = share = None
+    judged = per
+    if local_exponents is not None:
+        local = np.asarray(local_exponents, dtype=float)
+        if local.ndim != 2 or (lam.size and local.shape[1] != lam.size):
+            raise ValueError(f"local_exponents must have shape (n_intervals, {lam.size}), got {local.shape}")
+        local = local[np.all(np.isfinite(local), axis=1)]
+        if local.shape[0] and local.shape[1]:
+            single = (local.max(axis=1) - local.min(axis=1)) * tau
+            p95 = float(np.percentile(single, QR_SPREAD_PERCENTILE))
+            share = float(np.mean(single > QR_SPREAD_LIMIT))
+            judged = max(per, p95)
+    ok = bool(judged <= QR_SPREAD_LIMIT)
     suggested = None
     if not ok:
-        t = QR_SAFETY * QR_SPREAD_LIMIT / spread
+        t = QR_SAFETY * QR_SPREAD_LIMIT * tau / judged
         if step:
             t = max(1, math.floor(t / step + 1e-9)) * step
         suggested = float(t)
-    return {"spread_per_interval": per, "limit": QR_SPREAD_LIMIT, "ok": ok, "suggested_qr_time": suggested}
+    return {"spread_per_interval": per, "spread_per_interval_p95": p95, "share_beyond_limit": share,
+            "limit": QR_SPREAD_LIMIT, "ok": ok, "suggested_qr_time": suggested}
 
 
 def sum_check_ok(exponent_sum: float, mean_divergence: float) -> bool:

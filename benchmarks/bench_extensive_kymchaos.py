@@ -26,17 +26,15 @@ Do not run other benchmarks while a chunk occupies both cores.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import signal
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from chunked import load_chunks, run_chunk as run_child, save_chunks, shown, stchaos_command  # noqa: E402
 
 #: exact zero exponents of the symmetries (docs/numerics.md): kymchaos time and space translation and the conserved
 #: mean strain; Kuramoto-Sivashinsky (mean-free tangent space) time and space translation
@@ -67,15 +65,6 @@ def parse(argv=None):
     return args
 
 
-def shown(path) -> str:
-    """A path as the committed summary shows it: relative to the repository when inside it."""
-    path = Path(path).resolve()
-    try:
-        return str(path.relative_to(ROOT))
-    except ValueError:
-        return str(path)
-
-
 def command(args) -> list:
     cmd = ["scaling", args.target, "--lengths", args.lengths, "--exponents", "auto", "--ensemble",
            str(args.members), "--workers", str(args.workers), "--t-total", f"{args.t_total:g}", "--t-transient",
@@ -88,25 +77,9 @@ def command(args) -> list:
 
 def run_chunk(args) -> dict:
     """One chunk: the command for at most --chunk-minutes, interrupted (its process group) when time is up."""
-    cmd = [sys.executable, "-m", "stchaos", *command(args)]
+    cmd = stchaos_command(*command(args))
     cmd[cmd.index("--out") + 1] = str(Path(args.out).resolve())
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    load, t0 = os.getloadavg()[0], time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            start_new_session=True)
-    try:
-        stdout, stderr = proc.communicate(timeout=args.chunk_minutes * 60)
-        finished = True
-    except subprocess.TimeoutExpired:
-        finished = False
-        os.killpg(proc.pid, signal.SIGINT)  # its own group (start_new_session): the child and its dask workers
-        try:
-            stdout, stderr = proc.communicate(timeout=60)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            stdout, stderr = proc.communicate()
-    return {"wall_s": time.perf_counter() - t0, "load_before": load, "load_after": os.getloadavg()[0],
-            "finished": finished, "returncode": proc.returncode, "stderr_tail": (stderr or "")[-2000:]}
+    return run_child(cmd, args.chunk_minutes * 60)
 
 
 def precision(extensivity: dict, target: float, t_total: float, members: int) -> list:
@@ -148,12 +121,13 @@ def main(argv=None) -> int:
     args = parse(argv)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     log = Path(args.out).with_suffix(".chunks.json")
-    chunks = json.loads(log.read_text()) if log.exists() else []
+    chunks = load_chunks(log)
     summary = None
     for _ in range(args.max_chunks):
         chunk = run_chunk(args)
+        chunk.pop("stdout")
         chunks.append(chunk)
-        log.write_text(json.dumps(chunks, allow_nan=False))
+        save_chunks(log, chunks)
         summary = write_outputs(args, chunks)
         status = "no file yet" if summary is None else summary["status"]
         print(f"chunk {len(chunks)}: {chunk['wall_s']:.0f} s, finished {chunk['finished']}, rc "

@@ -36,11 +36,29 @@ Run (about 3 minutes on 2 cores, most of it compiling):
 
 ``--quick`` runs the shortest averaging times (a smoke test); the table is
 printed as Markdown (docs/numerics.md, "The sum check").
+
+``--identity`` checks the discrete identity for the elastomer's IMEX step
+instead, at every combination of its effects (``EFFECTS``: 2^7 = 128), at
+``n = 16`` (periodic, order 2) and ``n = 16`` (no-flux, order 4), by
+:func:`elastomer_identity`: along one trajectory of ``--steps`` steps of dt
+2e-3 from a perturbed homogeneous state (noise 0.3), the full spectrum's sum
+``S`` (QR every step), the mean ``log|det|`` of the stepper's own step
+Jacobian ``L`` (:func:`solvers.step_determinant.mean_step_log_det`) and of
+the dense reference step ``R``
+(:func:`solvers.step_determinant.imex_step_reference` on the model's NumPy
+references of the explicit and implicit parts, :func:`elastomer_split`),
+which shares no code with the kernels. Everything runs as plain Python
+(:func:`solvers.step_determinant.uncompiled`, nothing compiled): about 3 s
+a combination. ``tests/solvers/test_step_determinant.py`` runs a
+representative few of the same checks.
+
+    PYTHONPATH=. .venv/bin/python benchmarks/bench_sum_check.py --identity
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import sys
 import time
@@ -50,9 +68,11 @@ import numpy as np
 from solvers.jit import kernel
 from solvers.schemes import SCHEMES, make_stepper, tableaux
 from solvers.schemes.rk import ExplicitRK
-from solvers.step_determinant import mean_step_log_det, tangent_basis
+from solvers.step_determinant import imex_step_reference, mean_step_log_det, tangent_basis, uncompiled
 from solvers.system import Kernels
 from stchaos.models.numerics import whole_steps
+from stchaos.models.systems import get_system
+from stchaos.models.systems.elastomer import EFFECTS
 from stchaos.models.targets import resolve_target
 
 
@@ -168,11 +188,112 @@ def measure(target, params, scheme, t_avg, kernels_override, dt_factor):
                 rel_det1=abs(S1 - L) / abs(L), wall=time.perf_counter() - t0)
 
 
+# --- the discrete identity of the elastomer's IMEX step, every effect combination ---------------------------------
+
+#: relative tolerance of S = L and L = R (the same product of step Jacobians, factorised or assembled two ways):
+#: a million ulps, as stchaos.models.checks.ROUND_OFF_TOLERANCE; measured at n = 16 the differences stay below
+#: 1e-12 (docs/numerics.md), while one wrong coefficient of a tangent changes log|det| by far more than 1e-6
+IDENTITY_TOLERANCE = 1e6 * float(np.finfo(float).eps)
+
+
+def elastomer_split(system):
+    """The elastomer's explicit and implicit parts and their Jacobians, dense, from the model's NumPy references.
+
+    The implicit part (the scheme's split, stchaos/models/systems/elastomer.py) is diffusion and unbinding in
+    the rho rows, ``F_I = D G rho - kappa(eps) rho``; the reference's rho rows without advection are exactly
+    that plus the binding ``1 - c eps`` (with turnover), which is explicit. The explicit part is the rest of
+    ``rhs_reference``, its Jacobian the rest of ``jacobian_reference``. Returns ``(f_E, f_I, J_E, J_I)``.
+    """
+    v = system.values
+    n = v["n"]
+    rho_rows = dict(v, advection=False)
+    c = v["c"] if v["turnover"] else 0.0
+    ref = system.spec
+
+    def f_implicit(y):
+        out = np.zeros(2 * n)
+        out[n:] = ref.rhs_reference(y, rho_rows)[n:]
+        if v["turnover"]:
+            out[n:] -= 1.0 - c * y[:n]
+        return out
+
+    def jac_implicit(y):
+        J = np.zeros((2 * n, 2 * n))
+        J[n:] = ref.jacobian_reference(y, rho_rows)[n:]
+        J[n:, :n] += c * np.eye(n)
+        return J
+
+    return (lambda y: system.rhs_reference(y) - f_implicit(y), f_implicit,
+            lambda y: system.jacobian_reference(y) - jac_implicit(y), jac_implicit)
+
+
+def elastomer_identity(effects: dict, n: int = 16, order: int = 2, bc: str = "periodic", steps: int = 50,
+                       dt: float = 2e-3, noise: float = 0.3, seed: int = 0, tamper=None) -> dict:
+    """The discrete identity for the elastomer's IMEX step at one combination of effects (module notes).
+
+    Returns ``S`` (full spectrum's sum, QR every step), ``L`` (mean log|det| of the stepper's step Jacobian),
+    ``R`` (of the dense reference step), ``D`` (mean divergence), per unit time, the relative differences
+    ``rel_SL = |S - L| / |L|`` and ``rel_LR = |L - R| / |L|``, ``traj`` (largest difference of the stepper's
+    and the reference's final state, relative to its largest entry) and the wall time. ``tamper``, if given,
+    maps the system's kernels to those the stepper integrates (a deliberately wrong tangent: what R catches).
+    """
+    t0 = time.perf_counter()
+    system = get_system("elastomer", dict(effects, n=n, order=order, bc=bc, noise=noise))
+    kernels = system.kernels if tamper is None else tamper(system.kernels)
+    stepper = uncompiled(make_stepper("imex", kernels, dt))
+    y0 = system.initial_state(np.random.default_rng(seed))
+    y = y0.copy()
+    V = np.ascontiguousarray(tangent_basis(stepper).copy())
+    done, log_r, div = stepper.run(y, V, steps, 1, qr=True)
+    if done < steps:
+        raise RuntimeError(f"elastomer {effects}: the run became non-finite")
+    T = steps * dt
+    S, D = float(log_r.sum() / T), float(div.sum() / T)
+    L = mean_step_log_det(stepper, y0, steps).mean
+    parts = elastomer_split(system)
+    yr, total = y0.copy(), 0.0
+    for _ in range(steps):
+        yr, M = imex_step_reference(yr, dt, *parts)
+        total += np.linalg.slogdet(M)[1]
+    R = total / T
+    return dict(S=S, L=L, R=R, D=D, rel_SL=abs(S - L) / abs(L), rel_LR=abs(L - R) / abs(L),
+                traj=float(np.max(np.abs(yr - y)) / np.max(np.abs(y))), wall=time.perf_counter() - t0)
+
+
+def identity_table(steps: int) -> int:
+    """Every effect combination at two grids; prints a Markdown table, returns the number of failures."""
+    print("| grid | effects off | S | L | R | D | \\|S−L\\|/\\|L\\| | \\|L−R\\|/\\|L\\| | state | ok |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    failures, worst = 0, {"rel_SL": 0.0, "rel_LR": 0.0, "traj": 0.0}
+    for order, bc in ((2, "periodic"), (4, "no-flux")):
+        for flags in itertools.product((True, False), repeat=len(EFFECTS)):
+            effects = dict(zip(EFFECTS, flags))
+            r = elastomer_identity(effects, order=order, bc=bc, steps=steps)
+            ok = r["rel_SL"] <= IDENTITY_TOLERANCE and r["rel_LR"] <= IDENTITY_TOLERANCE and r["traj"] <= 1e-12
+            failures += not ok
+            worst = {k: max(worst[k], r[k]) for k in worst}
+            off = ", ".join(e for e, on in effects.items() if not on) or "none"
+            print(f"| n 16, {bc}, order {order} | {off} | {r['S']:.10g} | {r['L']:.10g} | {r['R']:.10g} | "
+                  f"{r['D']:.6g} | {r['rel_SL']:.1e} | {r['rel_LR']:.1e} | {r['traj']:.1e} | {'yes' if ok else 'NO'} |",
+                  flush=True)
+            print(f"  ({r['wall']:.1f} s)", file=sys.stderr, flush=True)
+    print(f"\nworst: |S-L|/|L| {worst['rel_SL']:.1e}, |L-R|/|L| {worst['rel_LR']:.1e}, state {worst['traj']:.1e}; "
+          f"{failures} of {2 * 2 ** len(EFFECTS)} beyond the tolerance {IDENTITY_TOLERANCE:.1e}")
+    return failures
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="averaging times / 10 (a smoke test)")
     ap.add_argument("--only", metavar="TEXT", help="only the cases whose label contains TEXT")
+    ap.add_argument("--identity", action="store_true",
+                    help="the discrete identity of the elastomer's IMEX step at every effect combination")
+    ap.add_argument("--steps", type=int, default=50, help="steps of the --identity trajectories (default 50)")
     args = ap.parse_args(argv)
+    if args.identity:
+        if args.steps < 1:
+            ap.error(f"--steps must be at least 1, got {args.steps}")
+        return 1 if identity_table(args.steps) else 0
     print("| system | scheme | dt | T | sum S | divergence D | step log det L | \\|S−D\\|/\\|D\\| | \\|S−L\\|/\\|L\\| "
           "| \\|S1−L\\|/\\|L\\| |")
     print("|---|---|---|---|---|---|---|---|---|---|")

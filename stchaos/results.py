@@ -103,8 +103,10 @@ class SpectrumResult(SpectrumMeasures):
 
     @property
     def qr_interval_check(self) -> dict:
-        """The QR interval against the spread of the exponents (:func:`analysis.convergence.qr_interval_check`)."""
-        return qr_interval_check(self.exponents, self.lyapunov.interval_time, self.numerics.get("dt"))
+        """The QR interval against the spread of the exponents, mean and per interval
+        (:func:`analysis.convergence.qr_interval_check` on the local exponents)."""
+        return qr_interval_check(self.exponents, self.lyapunov.interval_time, self.numerics.get("dt"),
+                                 local_exponents=getattr(self.lyapunov, "local_exponents", None))
 
     @property
     def warnings(self) -> list:
@@ -118,10 +120,16 @@ class SpectrumResult(SpectrumMeasures):
             out += [f"the error bars are not trustworthy: {r}" for r in conv.reasons]
         qr = self.qr_interval_check
         if not qr["ok"]:
+            if qr["spread_per_interval"] > qr["limit"]:
+                spread = f"(lambda_1 - lambda_k) tau = {qr['spread_per_interval']:.3g} > ln(1e8) = {qr['limit']:.3g}"
+            else:
+                spread = (f"single intervals spread by more than ln(1e8) = {qr['limit']:.3g} (95th percentile "
+                          f"{qr['spread_per_interval_p95']:.3g}, {100 * qr['share_beyond_limit']:.2g} % of the "
+                          f"intervals beyond it; the mean exponents' (lambda_1 - lambda_k) tau is "
+                          f"{qr['spread_per_interval']:.3g})")
             out.append(f"the QR interval {self.lyapunov.interval_time:g} is too long for the spread of the "
-                       f"{self.exponents.size} exponents: (lambda_1 - lambda_k) tau = {qr['spread_per_interval']:.3g} "
-                       f"> ln(1e8) = {qr['limit']:.3g}, so the last exponents measure round-off, not dynamics; "
-                       f"qr_time={qr['suggested_qr_time']:g} would do (or fewer exponents)")
+                       f"{self.exponents.size} exponents: {spread}, so the last exponents measure round-off, not "
+                       f"dynamics; qr_time={qr['suggested_qr_time']:g} would do (or fewer exponents)")
         sc = self.sum_check
         if sc is not None and not sc["ok"]:
             rel = abs(sc["difference"]) / abs(sc["mean_divergence"]) if sc["mean_divergence"] else math.inf

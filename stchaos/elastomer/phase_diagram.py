@@ -23,7 +23,10 @@ A point's group holds the window as a ``stchaos simulate`` file would (``t``,
 ``x``, ``eps``, ``rho``) and the attributes ``phase`` (the class) and
 ``phase_json`` (:meth:`PhaseResult.to_dict`: rule, reason, features,
 exponent, numerics). A point that failed for another reason (a worker died)
-has ``status = "failed: ..."`` and the class ``failed``.
+has ``status = "failed: ..."`` and the class ``failed``. With a varied
+``seed`` the points that differ only in it make one cell of the diagram
+(:meth:`PhaseDiagram.cells`: one class when the seeds agree, else
+``multistable``); :func:`stored_diagram` reads a diagram in progress.
 
 References
 ----------
@@ -67,6 +70,42 @@ DEFAULT_T_TOTAL = 200.0
 
 #: the class of a point that failed without a classification (worker died, ...)
 FAILED = "failed"
+
+#: the numerics option whose values repeat one cell of a diagram (``vary={"seed": [0, 1]}``):
+#: :meth:`PhaseDiagram.cells` combines them by :func:`combine_seeds`
+REPLICA = "seed"
+
+#: the class of a cell whose seeds reached different classes (each seed's class is kept beside it)
+MULTISTABLE = "multistable"
+
+#: the class of a grid point not (yet) in the file (:func:`stored_diagram`)
+PENDING = "pending"
+
+
+def combine_seeds(phases) -> str:
+    """The class of one cell of a diagram from the classes its seeds reached.
+
+    Every seed the same class: that class. Different classes: :data:`MULTISTABLE`
+    (the long-time state depends on the initial noise: several attractors, or
+    one state classified either side of a threshold; the caller keeps each
+    seed's class). Seeds that failed (:data:`FAILED`) or are not computed yet
+    (:data:`PENDING`) do not vote; with no other seed the cell is
+    :data:`FAILED` if one failed, else :data:`PENDING`.
+
+    Examples
+    --------
+    >>> combine_seeds(["travelling pulse", "travelling pulse"])
+    'travelling pulse'
+    >>> combine_seeds(["segregated", "coexistence"])
+    'multistable'
+    >>> combine_seeds(["pending", "wavetrain"])
+    'wavetrain'
+    """
+    phases = list(phases)
+    voting = {p for p in phases if p not in (FAILED, PENDING)}
+    if not voting:
+        return FAILED if FAILED in phases else PENDING
+    return voting.pop() if len(voting) == 1 else MULTISTABLE
 
 
 def resolve_phase_numerics(system, scene_num: dict, numerics: dict) -> dict:
@@ -325,7 +364,8 @@ class PhaseDiagram:
     points : list of dict
         ``group``, ``values``, ``phase``, ``rule``, ``reason``, ``notes``,
         ``status``, ``wall_s``, ``computed``, ``lambda1``, ``lambda1_stderr``,
-        ``speed``, ``features``.
+        ``speed``, ``features``, ``seed`` (varied or fixed: every point keeps it).
+        A diagram over a varied ``seed`` combines the seeds of each cell: :meth:`cells`.
     computed, skipped : int
     workers, scheduler :
         Of the sweep.
@@ -353,13 +393,52 @@ class PhaseDiagram:
         shape = tuple(len(v) for v in self.vary.values())
         return np.array([p["phase"] for p in self.points], dtype=object).reshape(shape)
 
+    def cells(self) -> list:
+        """The diagram's cells: the points that differ only in :data:`REPLICA` (the seed), combined.
+
+        One dict per combination of the other varied values, in grid order:
+        ``values`` (without the seed), ``phase`` (:func:`combine_seeds`),
+        ``phases``, ``seeds`` and ``groups`` (one entry per seed, in the order
+        of the grid), ``complete`` (every seed classified: none pending or
+        failed), and, for the picture, ``lambda1``, ``lambda1_stderr`` (of the
+        seed with the largest exponent) and ``speed`` (of the first seed with
+        one; the sign is the direction that seed's pulse or train chose).
+        Without a varied seed every point is its own cell.
+        """
+        names = [k for k in self.vary if k != REPLICA]
+        groups: dict = {}
+        for p in self.points:
+            groups.setdefault(tuple(p["values"].get(k) for k in names), []).append(p)
+        out = []
+        for key, pts in groups.items():
+            phases = [p["phase"] for p in pts]
+            lead = max((p for p in pts if p.get("lambda1") is not None), key=lambda p: p["lambda1"], default=None)
+            speed = next((p["speed"] for p in pts if p.get("speed") is not None), None)
+            out.append({"values": dict(zip(names, key)), "phase": combine_seeds(phases), "phases": phases,
+                        "seeds": [p.get("seed") for p in pts], "groups": [p["group"] for p in pts],
+                        "complete": all(ph not in (FAILED, PENDING) for ph in phases),
+                        "lambda1": None if lead is None else lead["lambda1"],
+                        "lambda1_stderr": None if lead is None else lead["lambda1_stderr"], "speed": speed})
+        return out
+
+    def cell_diagram(self) -> PhaseDiagram:
+        """The diagram of the :meth:`cells` (the seed no longer varied): what ``--plot`` draws."""
+        return PhaseDiagram(target=self.target, out=self.out, vary={k: v for k, v in self.vary.items() if k != REPLICA},
+                            points=self.cells(), computed=self.computed, skipped=self.skipped, workers=self.workers,
+                            scheduler=self.scheduler, wall_s=self.wall_s)
+
     def to_dict(self) -> dict:
         """The JSON summary of ``stchaos phase-diagram --json``."""
+        cells = self.cells()
+        cell_counts: dict = {}
+        for c in cells:
+            cell_counts[c["phase"]] = cell_counts.get(c["phase"], 0) + 1
         return {"target": self.target, "out": self.out, "vary": self.vary, "n_points": len(self.points),
                 "counts": self.counts(), "computed": self.computed, "skipped": self.skipped,
                 "workers": self.workers, "scheduler": self.scheduler if self.scheduler is not None else
                 ("local" if self.computed else None), "wall_s": self.wall_s,
-                "thresholds": THRESHOLDS.__dict__.copy(), "points": self.points}
+                "thresholds": THRESHOLDS.__dict__.copy(), "points": self.points,
+                "n_cells": len(cells), "cell_counts": cell_counts, "cells": cells}
 
 
 def failed_phase(status: str) -> str:
@@ -382,8 +461,10 @@ def read_phase_points(path) -> dict:
             status = str(group.attrs.get("status", "unknown"))
             info = json.loads(group.attrs["phase_json"]) if "phase_json" in group.attrs else None
             wall = float(group.attrs.get("wall_s", float("nan")))
-            point = {"group": name, "values": json.loads(group.attrs["point_json"]), "status": status,
-                     "wall_s": wall if math.isfinite(wall) else None}
+            values = json.loads(group.attrs["point_json"])
+            seed = values.get(REPLICA, ((info or {}).get("numerics") or {}).get(REPLICA))
+            point = {"group": name, "values": values, "status": status,
+                     "wall_s": wall if math.isfinite(wall) else None, "seed": seed}
             if info is None:
                 point.update(phase=failed_phase(status) if status != "complete" else FAILED, rule=None,
                              reason=status, notes=[], features=None, lambda1=None, lambda1_stderr=None, speed=None)
@@ -480,10 +561,39 @@ def phase_diagram(target, vary: dict, params: dict | None = None, scheduler=None
         p = dict(stored.get(rec.group) or {"group": rec.group, "values": rec.values, "status": rec.status,
                                            "phase": failed_phase(rec.status), "rule": None, "reason": rec.status,
                                            "notes": [], "features": None, "lambda1": None, "lambda1_stderr": None,
-                                           "speed": None})
+                                           "speed": None, "seed": rec.values.get(REPLICA)})
         p["values"] = rec.values
         p["computed"] = rec.computed
         points.append(p)
     return PhaseDiagram(target=str(target), out=str(out), vary=res.vary, points=points, computed=res.computed,
                         skipped=res.skipped, workers=res.workers, scheduler=res.scheduler,
                         wall_s=time.perf_counter() - start)
+
+
+def stored_diagram(path, target, vary: dict) -> PhaseDiagram:
+    """The diagram of the grid ``vary`` as far as the file ``path`` holds it, without running anything.
+
+    For a campaign run in chunks: the points found in the file (by their
+    group names, :func:`stchaos.run.grid.point_name` of the values in
+    ``vary``; a file that does not exist yet holds none) come with their
+    stored class, every other point of the grid is :data:`PENDING`.
+    ``computed`` counts the points found.
+    """
+    import itertools
+    from pathlib import Path
+
+    from stchaos.run.grid import point_name
+
+    stored = read_phase_points(path) if Path(path).exists() else {}
+    points = []
+    for combo in itertools.product(*vary.values()):
+        values = dict(zip(vary, combo))
+        group = point_name(values)
+        p = stored.get(group)
+        if p is None:
+            p = {"group": group, "values": values, "status": PENDING, "wall_s": None, "phase": PENDING, "rule": None,
+                 "reason": "not computed yet", "notes": [], "features": None, "lambda1": None,
+                 "lambda1_stderr": None, "speed": None, "seed": values.get(REPLICA)}
+        points.append(dict(p, computed=p["phase"] != PENDING))
+    return PhaseDiagram(target=str(target), out=str(path), vary={k: list(v) for k, v in vary.items()}, points=points,
+                        computed=sum(p["computed"] for p in points))

@@ -29,6 +29,8 @@ PHASE_STYLE = {
     "irregular": ("#BBBBBB", "I"),
     "contractile collapse": ("#333333", "X"),
     "failed": ("#FFFFFF", "?"),
+    "multistable": ("#882255", "M"),  # a cell whose seeds reached different classes (their labels follow)
+    "pending": ("#EEEEEE", "·"),  # a campaign's point not computed yet
 }
 
 
@@ -110,11 +112,13 @@ def phase_diagram_plot(diagram, path, title: str = "", params: dict | None = Non
                                        edgecolor="0.6" if phase == "failed" else "white", lw=1.5))
             p = points[i, j]
             text = short
+            if phase == "multistable":  # the seeds' own classes
+                text += "\n" + "|".join(PHASE_STYLE.get(ph, ("", "?"))[1] for ph in p.get("phases", []))
             if p.get("lambda1") is not None:
                 text += f"\n$\\lambda_1$={p['lambda1']:.2f}\n±{p['lambda1_stderr']:.2f}"
             elif p.get("speed") is not None and phase in ("travelling pulse", "wavetrain"):
                 text += f"\nc={p['speed']:.2f}"
-            dark = phase in ("contractile collapse", "segregated", "chaotic")
+            dark = phase in ("contractile collapse", "segregated", "chaotic", "multistable")
             ax.text(xs[i], ys[j], text, ha="center", va="center", fontsize=7, color="white" if dark else "black")
     ax.set_xlim(xe[0], xe[-1])
     ax.set_ylim(ye[0], ye[-1])

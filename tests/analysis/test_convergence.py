@@ -84,6 +84,39 @@ def test_qr_interval_check():
     # half the limit, in whole steps of 0.25: 0.5 * 18.42 / 60.05 = 0.153 -> one step
     assert bad["suggested_qr_time"] == pytest.approx(0.25)
     assert qr_interval_check([0.05, -60.0], 1.0, 0.01)["suggested_qr_time"] == pytest.approx(0.15)
+    # without local exponents the per-interval figures are absent, not invented
+    assert ok["spread_per_interval_p95"] is None and ok["share_beyond_limit"] is None
+
+
+def test_qr_interval_check_judges_the_bursts_of_single_intervals():
+    """Bursts in 10 % of the intervals: the mean exponents' spread passes, the 95th percentile of the single
+    intervals' spread does not (the case of the full kymchaos spectrum at tau 0.018, docs/extensive-chaos.md)."""
+    tau = 0.1
+    local = np.tile([0.9, 0.0, -14.6], (1000, 1))
+    local[::10, 2] = -214.6  # one interval in ten: the bottom exponent bursts
+    lam = local.mean(axis=0)
+    mean_only = qr_interval_check(lam, tau, 0.01)
+    assert mean_only["ok"] and mean_only["spread_per_interval"] == pytest.approx(3.55)  # (0.9 + 34.6) 0.1
+    check = qr_interval_check(lam, tau, 0.01, local_exponents=local)
+    assert check["spread_per_interval"] == pytest.approx(3.55)  # the mean figure is kept
+    assert check["spread_per_interval_p95"] == pytest.approx(21.55) and check["share_beyond_limit"] == 0.1
+    assert not check["ok"]
+    # half the limit for the bursts, in whole steps of 0.01: 0.5 * 18.42 * 0.1 / 21.55 = 0.0427 -> 0.04
+    assert check["suggested_qr_time"] == pytest.approx(0.04)
+    # bursts in fewer than 5 % of the intervals leave the 95th percentile at the calm intervals' spread
+    rare = np.tile([0.9, 0.0, -14.6], (1000, 1))
+    rare[::50, 2] = -214.6
+    passed = qr_interval_check(rare.mean(axis=0), tau, 0.01, local_exponents=rare)
+    assert passed["ok"] and passed["spread_per_interval_p95"] == pytest.approx(1.55)
+    assert passed["share_beyond_limit"] == pytest.approx(0.02)
+
+
+def test_qr_interval_check_skips_non_finite_intervals_and_checks_the_shape():
+    local = np.array([[1.0, -1.0], [np.nan, 0.0], [1.0, -1.0]])
+    check = qr_interval_check([1.0, -1.0], 1.0, local_exponents=local)
+    assert check["spread_per_interval_p95"] == pytest.approx(2.0) and check["share_beyond_limit"] == 0.0
+    with pytest.raises(ValueError, match="local_exponents"):
+        qr_interval_check([1.0, -1.0, 0.0], 1.0, local_exponents=local)
 
 
 def test_sum_check_threshold():

@@ -12,7 +12,8 @@ import pytest
 from analysis.pattern_class import THRESHOLDS, _spectra, best_shifts, classify, linear_growth_floor, lyapunov_verdict, pattern_features
 from analysis.validation import DataError
 from stchaos import cli
-from stchaos.elastomer.phase_diagram import failed_phase, measure_phase
+from stchaos.elastomer.phase_diagram import (MULTISTABLE, PENDING, PhaseDiagram, combine_seeds, failed_phase,
+                                            measure_phase, stored_diagram)
 
 ROOT = Path(__file__).resolve().parents[2]
 L, N = 10.0, 128
@@ -261,3 +262,56 @@ def test_cli_user_errors_exit_2_with_one_line(extra, fragment, tmp_path, capsys,
 def test_cli_refuses_a_system_without_fields(tmp_path, capsys):
     assert cli.main(["phase-diagram", "lorenz63", "--vary", "rho=28,30", "--out", str(tmp_path / "x.h5")]) == 2
     assert "elastomer fields" in capsys.readouterr().err
+
+
+# --- seeds: the cells of a diagram ---------------------------------------------------------------------------
+
+def _point(zeta1, seed, phase, lambda1=None, speed=None):
+    return {"group": f"zeta1={zeta1},seed={seed}", "values": {"zeta1": zeta1, "seed": seed}, "phase": phase,
+            "seed": seed, "lambda1": lambda1, "lambda1_stderr": None if lambda1 is None else 0.01, "speed": speed}
+
+
+def test_seeds_of_a_cell_combine_agree_or_multistable_and_failed_seeds_do_not_vote():
+    assert combine_seeds(["wavetrain", "wavetrain"]) == "wavetrain"
+    assert combine_seeds(["segregated", "coexistence"]) == MULTISTABLE
+    assert combine_seeds(["failed", "travelling pulse"]) == "travelling pulse"
+    assert combine_seeds(["failed", PENDING]) == "failed" and combine_seeds([PENDING, PENDING]) == PENDING
+    points = [_point(2.0, 0, "segregated"), _point(2.0, 1, "segregated"),
+              _point(4.0, 0, "chaotic", 0.05), _point(4.0, 1, "oscillatory", 0.01, speed=-1.5),
+              _point(6.0, 0, "failed"), _point(6.0, 1, "travelling pulse", speed=5.6)]
+    dia = PhaseDiagram("pulse", "x.h5", {"zeta1": [2.0, 4.0, 6.0], "seed": [0, 1]}, points)
+    cells = dia.cells()
+    assert [c["values"] for c in cells] == [{"zeta1": 2.0}, {"zeta1": 4.0}, {"zeta1": 6.0}]
+    assert [c["phase"] for c in cells] == ["segregated", MULTISTABLE, "travelling pulse"]
+    assert cells[1]["phases"] == ["chaotic", "oscillatory"] and cells[1]["seeds"] == [0, 1]
+    assert cells[1]["lambda1"] == 0.05 and cells[1]["speed"] == -1.5  # the largest exponent; the first speed
+    assert [c["complete"] for c in cells] == [True, True, False]
+    d = dia.to_dict()
+    assert d["n_cells"] == 3 and d["cell_counts"] == {"segregated": 1, MULTISTABLE: 1, "travelling pulse": 1}
+    cd = dia.cell_diagram()
+    assert cd.vary == {"zeta1": [2.0, 4.0, 6.0]} and list(cd.grid()) == ["segregated", MULTISTABLE,
+                                                                         "travelling pulse"]
+
+
+def test_cli_two_seeds_per_point_are_kept_in_the_file_and_combined_per_cell(tmp_path, capsys):
+    """A linearly stable point (zeta1 = 0.5) from two seeds: both homogeneous, one cell; a stored diagram of a
+    larger grid from the same file has the rest pending."""
+    out, png = tmp_path / "pd.h5", tmp_path / "pd.png"
+    args = ["phase-diagram", "segregated", "--vary", "zeta1=0.5", "--vary", "seed=0,1", "--set", "n=32",
+            "--t-total", "20", "--t-window", "1", "--exponents", "0", "--workers", "1", "--out", str(out), "--quiet"]
+    assert cli.main(args + ["--json", "--plot", str(png)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert [(p["group"], p["seed"], p["phase"]) for p in d["points"]] == [
+        ("zeta1=0.5,seed=0", 0, "homogeneous"), ("zeta1=0.5,seed=1", 1, "homogeneous")], d["points"]
+    (cell,) = d["cells"]
+    assert cell["values"] == {"zeta1": 0.5} and cell["phase"] == "homogeneous" and cell["seeds"] == [0, 1]
+    assert cell["complete"] and d["cell_counts"] == {"homogeneous": 1} and png.stat().st_size > 1000
+    with h5py.File(out, "r") as f:
+        first = [f[f"zeta1=0.5,seed={s}"]["rho"][0] for s in (0, 1)]
+        assert [json.loads(f[f"zeta1=0.5,seed={s}"].attrs["phase_json"])["numerics"]["seed"] for s in (0, 1)] == [0, 1]
+    assert not np.allclose(first[0], first[1], rtol=0, atol=0)  # the seeds gave different noise
+    assert cli.main(args) == 0  # the table names the cells
+    assert "cells (seeds 0, 1 combined): 1: homogeneous 1" in capsys.readouterr().out
+    partial = stored_diagram(out, "segregated", {"zeta1": [0.5, 3.0], "seed": [0, 1]})
+    assert [p["phase"] for p in partial.points] == ["homogeneous", "homogeneous", PENDING, PENDING]
+    assert partial.computed == 2 and [c["phase"] for c in partial.cells()] == ["homogeneous", PENDING]

@@ -7,11 +7,13 @@ Oxford 2003, table A.1; docs/references.md).
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
 
 from analysis.pattern_class import classify, pattern_features
+from solvers.lyapunov import LyapunovResult
 from stchaos.cli import main
 from stchaos.results import SpectrumResult
 from stchaos.run.bifurcation import bifurcation_diagram
@@ -65,8 +67,29 @@ def test_a_qr_interval_too_long_for_the_spread_is_said():
     res = lyapunov_spectrum("lorenz63", qr_every=200, t_total=400.0, t_transient=50.0, t_align=20.0)
     qr = res.qr_interval_check
     assert not qr["ok"] and qr["spread_per_interval"] == pytest.approx(31.0, rel=0.05)
-    assert qr["suggested_qr_time"] == pytest.approx(0.59, abs=0.01)  # 0.5 ln(1e8) / 15.5, in steps of 0.01
-    assert any("QR interval" in w and "qr_time=0.59" in w for w in res.warnings)
+    # the suggestion halves the larger spread, here the 95th percentile of single intervals' (0.59 on the mean's)
+    p95 = qr["spread_per_interval_p95"]
+    assert p95 > qr["spread_per_interval"]
+    assert qr["suggested_qr_time"] == pytest.approx(math.floor(50 * math.log(1e8) * 2.0 / p95) / 100)
+    assert any("QR interval" in w and f"qr_time={qr['suggested_qr_time']:g}" in w for w in res.warnings)
+
+
+def test_bursts_of_single_intervals_fail_the_qr_check_of_a_result(rng):
+    """The result passes its local exponents to the QR-interval check: bursts in 10 % of the intervals fail it
+    although the mean exponents' spread (3.55) passes, and the warning says which spread failed."""
+    local = np.tile([0.9, 0.0, -14.6], (400, 1)) + 0.01 * rng.standard_normal((400, 3))
+    local[::10, 2] -= 200.0
+    lam = local.mean(axis=0)
+    lyap = LyapunovResult(exponents=lam, stderr=np.full(3, 0.1), local_exponents=local, interval_time=0.1,
+                          t_averaged=40.0, mean_divergence=float(lam.sum()), error_method="batch means",
+                          stop_reason="t_total", state=np.zeros(3), tangent=np.eye(3))
+    res = SpectrumResult(system="lorenz63", parameters={}, numerics={"dt": 0.01}, lyapunov=lyap, wall_s=0.0)
+    qr = res.to_dict()["qr_interval_check"]
+    assert qr["spread_per_interval"] < qr["limit"] < qr["spread_per_interval_p95"] and not qr["ok"]
+    assert qr["share_beyond_limit"] == pytest.approx(0.1)
+    assert qr["suggested_qr_time"] == pytest.approx(0.04)  # 0.5 * 18.42 * 0.1 / 21.55, in steps of 0.01
+    warning = next(w for w in res.warnings if "QR interval" in w)
+    assert "single intervals" in warning and "qr_time=0.04" in warning
 
 
 def test_bifurcation_calls_a_limit_cycle_not_chaotic_and_lorenz_chaotic():

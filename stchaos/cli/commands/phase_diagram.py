@@ -26,7 +26,8 @@ def register(sub):
                     "spectrum for time-dependent states, and classify each point by documented rules.")
     p.add_argument("target", help="elastomer scene name or .toml path (see 'stchaos scenes')")
     add_grid_arguments(p, "a parameter and its values, STOP included when on the grid; repeat for a grid over "
-                          "several (the first varies slowest and is the x axis of --plot)")
+                          "several (the first varies slowest and is the x axis of --plot); seed=0,1 runs every "
+                          "point from two seeds and combines them per cell (agree: that class, else multistable)")
     p.add_argument("--plot", metavar="FILE.png",
                    help="draw the diagram (one or two varied parameters; default: no picture)")
     p.add_argument("--reclassify", action="store_true",
@@ -75,6 +76,14 @@ def print_table(d) -> None:
               f"{'' if p.get('computed', True) else ' (from file)'}")
     counts = ", ".join(f"{k} {v}" for k, v in d["counts"].items())
     print(f"classes: {counts}; computed {d['computed']}, skipped {d['skipped']}; {d['wall_s']:.1f} s")
+    if "seed" in d["vary"]:
+        cells = ", ".join(f"{k} {v}" for k, v in d["cell_counts"].items())
+        print(f"cells (seeds {', '.join(map(str, d['vary']['seed']))} combined): {d['n_cells']}: {cells}")
+        for c in d["cells"]:
+            if c["phase"] == "multistable":
+                where = ",".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in c["values"].items())
+                seeds = ", ".join(f"seed {s}: {ph}" for s, ph in zip(c["seeds"], c["phases"]))
+                print(f"  multistable at {where}: {seeds}")
 
 
 def run(args) -> int:
@@ -88,8 +97,9 @@ def run(args) -> int:
 
         if not args.plot.lower().endswith(".png"):
             raise InputError(f"--plot writes a PNG; give a FILE.png, got {args.plot!r}")
-        if len(vary) > 2:
-            raise InputError(f"--plot draws one or two varied parameters, got {len(vary)}")
+        drawn = [k for k in vary if k != "seed"]  # the seeds of a cell are combined in one cell
+        if len(drawn) > 2:
+            raise InputError(f"--plot draws one or two varied parameters besides seed, got {len(drawn)}")
         storage.check_writable(args.plot)
     params = parse_set(args.set)
     progress = Progress.for_args(args)
@@ -108,7 +118,7 @@ def run(args) -> int:
     if args.plot:
         from stchaos.plots.phase import phase_diagram_plot
 
-        phase_diagram_plot(dia, args.plot, title=args.title or "", params=params)
+        phase_diagram_plot(dia.cell_diagram(), args.plot, title=args.title or "", params=params)
     d = dia.to_dict()
     if args.json:
         print(json.dumps(d))
