@@ -279,6 +279,81 @@ def fit(params: dict | None = None, *, start=None, order: int = 2) -> BoundaryLa
                             float(np.max(sol.rho(order))))
 
 
+def _admissible(x) -> bool:
+    c2, v, _, x_min, _, x_max = x
+    return bool(np.all(np.isfinite(x)) and c2 > 0 and v < 0 and x_min >= 0 and x_max >= 0)
+
+
+def solve(params: dict | None = None, *, start, order: int = 1) -> BoundaryLayerFit | None:
+    """The six conditions solved as six equations by Powell's hybrid method from ``start`` (a nearby solution).
+
+    Unlike :func:`fit` (least squares, which also stops at minima of the residual that are not solutions) this
+    only returns a root: None when the iteration fails, ends with a condition above 1e-9, or leaves the
+    admissible region (c2 > 0, v < 0, xi_min, xi_max >= 0).
+    """
+    from scipy.optimize import root  # lazy: only the solvers need scipy.optimize
+
+    x0 = np.asarray(start, dtype=float)
+    try:
+        sol = root(conditions, x0, args=(params, order), method="hybr", options={"xtol": 1e-12})
+    except InputError:  # the iteration stepped to v >= 0 or c2 <= 0
+        return None
+    if not _admissible(sol.x):
+        return None
+    res = conditions(sol.x, params, order)
+    if not np.max(np.abs(res)) < 1e-9:
+        return None
+    consts = dict(zip(CONSTANTS, (float(z) for z in sol.x)))
+    p = _params(params)
+    X = np.linspace(-consts["xi_min"], consts["xi_max"], 201) * abs(consts["v"]) / p["D"]
+    rho = inner(X, consts["c2"], consts["v"], params).rho(order)
+    return BoundaryLayerFit(consts, res, float(0.5 * res @ res), True, float(np.max(rho)))
+
+
+def speed_curve(name: str, values, params: dict | None = None, *, start=None, order: int = 1,
+                max_halvings: int = 6) -> list[BoundaryLayerFit | None]:
+    """The solution continued along ``values`` of the parameter ``name`` (natural-parameter continuation).
+
+    The first value is solved by :func:`fit` from ``start`` (default the paper's constants); each next one
+    by :func:`solve` from the previous solution, with the step halved (up to ``max_halvings`` times, the
+    intermediate points solved and dropped) where Newton does not converge. Once a value is not reached the
+    rest are None: the branch is lost or ends there.
+
+    Why not :func:`fit` at every point: least squares from the previous point, with steps of 2 in zeta1, stops
+    at minima of the residual that are not solutions (c2 -> 0, xi_max -> 250, where each inner integration
+    runs over a long interval and one fit took over a minute).
+
+    Returns
+    -------
+    list of BoundaryLayerFit or None, one per value
+    """
+    values = [float(z) for z in values]
+    if name not in PARAMETERS:
+        raise InputError(f"{name}= is not a parameter of the boundary layer ({', '.join(PARAMETERS)})")
+    base = dict(params or {})
+    first = fit({**base, name: values[0]}, start=start, order=order)
+    out: list[BoundaryLayerFit | None] = [first if first.success else None]
+    if not first.success:
+        return out + [None] * (len(values) - 1)
+    x, cur = np.array([first.constants[k] for k in CONSTANTS]), values[0]
+    for target in values[1:]:
+        step, halvings, f = target - cur, 0, None
+        while halvings <= max_halvings:
+            nxt = cur + step
+            f = solve({**base, name: nxt}, start=x, order=order)
+            if f is None:
+                step, halvings = 0.5 * step, halvings + 1
+                continue
+            x, cur = np.array([f.constants[k] for k in CONSTANTS]), nxt
+            if abs(cur - target) < 1e-12 * max(1.0, abs(target)):
+                break
+            step = target - cur
+        if f is None or abs(cur - target) > 1e-12 * max(1.0, abs(target)):
+            return out + [None] * (len(values) - len(out))
+        out.append(f)
+    return out
+
+
 def profile(constants: dict, params: dict | None = None, xi=None, order: int = 2) -> dict:
     """The matched strain and density on ``xi`` (default: 801 points on [-3, 3]): inner between -xi_min and
     xi_max, exponential tails outside (rho = 0 there). Returns ``xi``, ``eps``, ``rho``."""

@@ -15,6 +15,11 @@ periodic domain of length L, from frames sampled at a constant interval:
    ``sum rho_j(x) rho_{j+1}(x + s)`` (the spatial mean removed), refined by a
    parabola through the correlation's peak, summed over the frames.
 
+A state of ``m`` identical pulses spaced L/m apart (two pulses from noise on
+L = 10 are common) is tracked on its own period L/m (:func:`pattern_copies`):
+on the full period the maximum and the correlation peak jump between the
+copies and the first Fourier mode of the centre of mass vanishes.
+
 The speed is the least-squares slope of the position against time; the
 first two measure a position and the third only a displacement, so the third
 is independent of how the pulse's position is defined. Speeds are in the lab
@@ -84,6 +89,25 @@ def _unwrap(pos: np.ndarray, length: float) -> np.ndarray:
     return np.unwrap(pos * (2.0 * np.pi / length)) * (length / (2.0 * np.pi))
 
 
+def pattern_copies(rho, length: float, tol: float = 0.05) -> int:
+    """How many identical copies of the pattern the period holds: the largest m with every frame equal to
+    itself shifted by L/m to ``tol`` (rms, relative to the frames' contrast max - min); 1 for a single pulse.
+
+    Shifts are by the Fourier shift theorem, so m need not divide the number of cells; m runs up to n/8
+    (a copy of at least 8 cells). A homogeneous state (no contrast) is 1.
+    """
+    rho = np.asarray(rho, dtype=float)
+    n = rho.shape[1]
+    contrast = float(rho.max() - rho.min())
+    if not contrast > 0:
+        return 1
+    for m in range(n // 8, 1, -1):
+        moved = shift_frames(rho, np.full(rho.shape[0], length / m), length)
+        if np.sqrt(np.mean((moved - rho) ** 2, axis=1)).max() <= tol * contrast:
+            return m
+    return 1
+
+
 def maximum_positions(rho, length: float) -> np.ndarray:
     """Position of the maximum of each frame, refined by a parabola through three cells (not unwrapped).
 
@@ -107,23 +131,28 @@ def maximum_positions(rho, length: float) -> np.ndarray:
     return ((j + 0.5 + np.clip(off, -0.5, 0.5)) * (length / n)) % length
 
 
-def centre_positions(rho, length: float) -> np.ndarray:
-    """Circular centre of mass of ``rho - min(rho)`` in each frame (not unwrapped), in [0, L) [1]_."""
+def centre_positions(rho, length: float, copies: int = 1) -> np.ndarray:
+    """Circular centre of mass of ``rho - min(rho)`` in each frame (not unwrapped), in [0, L / copies) [1]_.
+
+    With ``copies`` = m identical pulses the circle is the pattern's period L/m (the m-th Fourier mode).
+    """
     rho = np.asarray(rho, dtype=float)
     n = rho.shape[1]
     w = rho - rho.min(axis=1, keepdims=True)
-    phase = np.exp(2j * np.pi * (np.arange(n) + 0.5) / n)
+    phase = np.exp(2j * np.pi * copies * (np.arange(n) + 0.5) / n)
     z = w @ phase
-    return (np.angle(z) * (length / (2.0 * np.pi))) % length
+    period = length / copies
+    return (np.angle(z) * (period / (2.0 * np.pi))) % period
 
 
-def correlation_steps(rho, length: float) -> np.ndarray:
+def correlation_steps(rho, length: float, copies: int = 1) -> np.ndarray:
     """Displacement between successive frames from the peak of their periodic cross-correlation.
 
     Returns
     -------
     ndarray, shape (n_frames - 1,)
-        ``s_j`` with ``rho_{j+1}(x) ~ rho_j(x - s_j)``, in ``(-L/2, L/2]``,
+        ``s_j`` with ``rho_{j+1}(x) ~ rho_j(x - s_j)``, in ``(-P/2, P/2]`` with P = L / ``copies``
+        (the pattern's period: with m copies the correlation has m equal peaks P apart),
         refined to a fraction of a cell by a parabola through the peak.
     """
     rho = np.asarray(rho, dtype=float)
@@ -137,8 +166,9 @@ def correlation_steps(rho, length: float) -> np.ndarray:
     den = cm - 2.0 * c0 + cp
     off = np.where(den < 0, 0.5 * (cm - cp) / np.where(den < 0, den, -1.0), 0.0)
     s = k + np.clip(off, -0.5, 0.5)
-    s = (s + n / 2.0) % n - n / 2.0
-    return s * (length / n)
+    s = s * (length / n)
+    period = length / copies
+    return (s + period / 2.0) % period - period / 2.0
 
 
 def _fit(times: np.ndarray, pos: np.ndarray) -> tuple[float, float]:
@@ -212,12 +242,14 @@ class PulseSpeed:
     rho_max, rho_min, eps_min, eps_max : float
         Of the mean comoving profile (None without eps).
     width : float
-        Full width at half height of the profile's ``rho - rho_min``.
+        Full width at half height of the profile's ``rho - rho_min`` (of one pulse when there are copies).
     profile : dict
         :func:`comoving_profile` of the frames (``xi``, ``rho``, ``eps`` when given).
     times, positions : ndarray
         The frames' times and the maximum's unwrapped track.
     dx, duration, n_frames :
+    copies : int
+        Identical pulses on the period (:func:`pattern_copies`); the tracks are taken on L / copies.
     """
 
     speed: float
@@ -238,11 +270,13 @@ class PulseSpeed:
     dx: float = 0.0
     duration: float = 0.0
     n_frames: int = 0
+    copies: int = 1
 
     def to_dict(self, profile: bool = False) -> dict:
         """JSON-ready numbers (finite); with ``profile`` also the mean profile's arrays as lists."""
         keys = ("speed", "speed_centre", "speed_correlation", "position_rms", "centre_rms", "correlation_rms",
-                "agreement", "rho_max", "rho_min", "eps_min", "eps_max", "width", "dx", "duration", "n_frames")
+                "agreement", "rho_max", "rho_min", "eps_min", "eps_max", "width", "dx", "duration", "n_frames",
+                "copies")
         out = {k: getattr(self, k) for k in keys}
         if profile:
             out["profile"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.profile.items()}
@@ -282,9 +316,12 @@ def pulse_speed(rho, times, length: float, eps=None) -> PulseSpeed:
 
     Notes
     -----
-    The tracks are unambiguous only if the pulse moves less than L/2
-    between frames; ``agreement`` and the rms deviations say whether the
-    three measures agree.
+    The tracks are unambiguous only if the pulse moves less than half the
+    pattern's period (L / (2 copies)) between frames; ``agreement`` and the
+    rms deviations say whether the three measures agree. Two pulses that are
+    not copies of each other (different heights) are not separated: the
+    maximum follows the higher one, and its track jumps where their heights
+    cross (``position_rms`` of many cells).
     """
     rho, times = _check_frames(rho, times, length)
     fields = {"rho": rho}
@@ -293,9 +330,11 @@ def pulse_speed(rho, times, length: float, eps=None) -> PulseSpeed:
         if eps.shape != rho.shape or not np.all(np.isfinite(eps)):
             raise InputError(f"eps frames must be finite with the shape of rho {rho.shape}, got {eps.shape}")
         fields["eps"] = eps
-    pos_max = _unwrap(maximum_positions(rho, length), length)
-    pos_com = _unwrap(centre_positions(rho, length), length)
-    pos_cor = np.concatenate([[0.0], np.cumsum(correlation_steps(rho, length))])
+    copies = pattern_copies(rho, length)
+    period = length / copies
+    pos_max = _unwrap(maximum_positions(rho, length) % period, period)
+    pos_com = _unwrap(centre_positions(rho, length, copies), period)
+    pos_cor = np.concatenate([[0.0], np.cumsum(correlation_steps(rho, length, copies))])
     v_max, rms_max = _fit(times, pos_max)
     v_com, rms_com = _fit(times, pos_com)
     v_cor, rms_cor = _fit(times, pos_cor)
@@ -309,8 +348,9 @@ def pulse_speed(rho, times, length: float, eps=None) -> PulseSpeed:
                       rho_max=float(prof["rho"].max()), rho_min=float(prof["rho"].min()),
                       eps_min=float(prof["eps"].min()) if eps is not None else None,
                       eps_max=float(prof["eps"].max()) if eps is not None else None,
-                      width=_width(prof["xi"], prof["rho"]), profile=prof, times=times, positions=pos_max,
-                      dx=length / n, duration=float(times[-1] - times[0]), n_frames=int(rho.shape[0]))
+                      width=_width(prof["xi"], prof["rho"]) / copies, profile=prof, times=times,
+                      positions=pos_max, dx=length / n, duration=float(times[-1] - times[0]),
+                      n_frames=int(rho.shape[0]), copies=copies)
 
 
 # --- the sweep measure -----------------------------------------------------------------------------------------

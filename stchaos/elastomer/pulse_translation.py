@@ -490,6 +490,32 @@ def pulse_fixed_point(params: dict | None = None, *, s: float = 0.0, conservatio
     return _pulse_branch(fixed_points(params, s=s, conservation=conservation, starts=starts))
 
 
+def _follow_down(p, cur, zeta1_start, step, zeta1_min, s, conservation, tol):
+    """Continue the pulse fixed point ``cur`` at ``zeta1_start`` down in zeta1; bisect where it ends."""
+    def follow(z, f):
+        return pulse_fixed_point({**p, "zeta1": z}, s=s, conservation=conservation,
+                                 starts=[(f.p0, f.p1, f.speed), (0.5 * f.p0, 0.5 * f.p1, f.speed)])
+
+    hi = float(zeta1_start)
+    while True:
+        z = hi - step
+        if z < zeta1_min:
+            return float(zeta1_min), cur
+        nxt = follow(z, cur)
+        if nxt is None:
+            break
+        hi, cur = z, nxt
+    lo = hi - step
+    while hi - lo > tol:
+        m = 0.5 * (lo + hi)
+        nxt = follow(m, cur)
+        if nxt is None:
+            lo = m
+        else:
+            hi, cur = m, nxt
+    return float(hi), cur
+
+
 def translation_threshold(params: dict | None = None, *, zeta1_start: float = 20.0, step: float = 0.5,
                           zeta1_min: float = 0.5, s: float = 0.0, conservation: str = "derived",
                           tol: float = 1e-3, starts=None) -> float | None:
@@ -509,26 +535,78 @@ def translation_threshold(params: dict | None = None, *, zeta1_start: float = 20
     cur = pulse_fixed_point({**p, "zeta1": zeta1_start}, s=s, conservation=conservation, starts=starts)
     if cur is None:
         return None
+    return _follow_down(p, cur, zeta1_start, step, zeta1_min, s, conservation, tol)[0]
 
-    def follow(z, f):
-        return pulse_fixed_point({**p, "zeta1": z}, s=s, conservation=conservation,
-                                 starts=[(f.p0, f.p1, f.speed), (0.5 * f.p0, 0.5 * f.p1, f.speed)])
 
-    hi = float(zeta1_start)
-    while True:
-        z = hi - step
-        if z < zeta1_min:
-            return float(zeta1_min)
-        nxt = follow(z, cur)
-        if nxt is None:
-            break
-        hi, cur = z, nxt
-    lo = hi - step
-    while hi - lo > tol:
-        m = 0.5 * (lo + hi)
-        nxt = follow(m, cur)
-        if nxt is None:
-            lo = m
-        else:
-            hi, cur = m, nxt
-    return float(hi)
+#: starts for the small-amplitude pulse just above onset (:func:`translation_onset`)
+ONSET_STARTS = tuple((a, b, v) for a in (0.05, 0.2) for b in (-0.1, -0.3) for v in (0.8, 1.6, 2.5))
+
+
+def translation_onset(params: dict | None = None, *, zeta1_values, starts=None, step: float = 0.25,
+                      tol: float = 1e-3, s: float = 0.0,
+                      conservation: str = "derived") -> tuple[float | None, TranslationFixedPoint | None]:
+    """zeta1^trans found from below: the first of ``zeta1_values`` (increasing) with a pulse fixed point, then
+    that point continued down (:func:`translation_threshold`'s continuation and bisection).
+
+    Starting inside the branch matters: continued down from a large zeta1 the branch is lost where the
+    slaved (g0, g1) system's Jacobian has a pole (at B = 5 between zeta1 = 27 and 28 an eigenvalue passes
+    from -3800 to +370 through infinity, where the rho rows' rate matrix is singular), so a scan from
+    zeta1 = 40 finds no stable pulse at all.
+
+    Parameters
+    ----------
+    zeta1_values : increasing sequence of float
+        Where to look (the first value should lie below the onset).
+    starts : iterable of (p0, p1, v), optional
+        Newton guesses at each value (default :data:`ONSET_STARTS`, small amplitudes; pass the onset point of
+        a neighbouring B to follow the onset curve).
+
+    Returns
+    -------
+    zeta1_trans : float or None
+        None when no value holds a pulse fixed point.
+    point : TranslationFixedPoint or None
+        The pulse fixed point at ``zeta1_trans`` (its speed is the speed at onset).
+    """
+    p = _params(params)
+    guesses = list(ONSET_STARTS if starts is None else starts)
+    values = [float(z) for z in zeta1_values]
+    if any(b <= a for a, b in zip(values, values[1:])):
+        raise InputError("zeta1_values must increase")
+    prev = None
+    for z in values:
+        found = pulse_fixed_point({**p, "zeta1": z}, s=s, conservation=conservation, starts=guesses)
+        if found is not None:
+            if prev is None:  # already at the first value: the onset lies below the scan
+                return None, found
+            return _follow_down(p, found, z, min(step, z - prev), prev, s, conservation, tol)
+        prev = z
+    return None, None
+
+
+def continue_branch(params: dict | None = None, *, name: str = "zeta1", values, start,
+                    s: float = 0.0, conservation: str = "derived") -> list[TranslationFixedPoint | None]:
+    """A moving fixed point continued along ``values`` of the parameter ``name``, stable or not.
+
+    Each Newton solve starts from the previous point (the first from ``start`` = (p0, p1, v)); of the
+    solutions found the one nearest the previous point is kept. Unlike :func:`pulse_fixed_point` nothing is
+    filtered: read ``stable_2d`` and ``rho_min`` of each point. Once a value is not reached the rest are None.
+
+    Returns
+    -------
+    list of TranslationFixedPoint or None, one per value
+    """
+    if name not in PARAMETERS:
+        raise InputError(f"{name}= is not a parameter of the translation reduction ({', '.join(PARAMETERS)})")
+    p = _params(params)
+    prev = tuple(float(z) for z in start)
+    out: list[TranslationFixedPoint | None] = []
+    for value in values:
+        found = fixed_points({**p, name: float(value)}, s=s, conservation=conservation,
+                             starts=[prev, (0.5 * prev[0], 0.5 * prev[1], prev[2])])
+        if not found:
+            return out + [None] * (len(values) - len(out))
+        best = min(found, key=lambda f: abs(f.p0 - prev[0]) + abs(f.p1 - prev[1]) + abs(f.speed - prev[2]))
+        out.append(best)
+        prev = (best.p0, best.p1, best.speed)
+    return out

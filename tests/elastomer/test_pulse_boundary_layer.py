@@ -55,3 +55,14 @@ def test_first_order_matching_has_an_exact_solution():
 def test_right_moving_only():
     with pytest.raises(InputError, match="v < 0"):
         bl.inner([0.1], C2, 5.3)
+
+
+def test_speed_curve_continues_by_newton_with_step_halving():
+    """One step from zeta1 = 4 to 8 is halved until Newton converges; the same solution as small steps."""
+    big = bl.speed_curve("zeta1", [4.0, 8.0], order=1)
+    small = bl.speed_curve("zeta1", [4.0, 6.0, 8.0], order=1)
+    for f in (big[-1], small[-1]):
+        assert f is not None and np.max(np.abs(f.residual)) < 1e-9
+    assert big[-1].constants["v"] == pytest.approx(small[-1].constants["v"], abs=1e-8)
+    assert big[-1].constants["v"] == pytest.approx(-9.668, abs=2e-3)  # bench_pulses.py --part reductions
+    assert [f.constants["v"] for f in small] == sorted(f.constants["v"] for f in small)[::-1]  # |v| grows

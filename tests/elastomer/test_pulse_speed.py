@@ -76,3 +76,19 @@ def test_pulse_scene_speed_against_the_shift_measure():
     # the scene's speed documented in docs/phase-diagrams.md (windows 16-20 and 90-100): 5.621, 5.622
     assert abs(p.speed) == pytest.approx(5.621, abs=0.01)
     assert p.rho_max > 10 and p.eps_min < -1
+
+
+def test_two_identical_pulses_are_tracked_on_half_the_period():
+    """Two copies L/2 apart (what noise on L = 10 often gives): on the full period the maximum and the
+    correlation peak would jump between them; tracked on L/2 all three measures recover the speed."""
+    rho, eps, t, L = _travelling(-4.1)
+    half = rho.shape[1] // 2
+    rho2 = 0.5 * (rho + np.roll(rho, half, axis=1))
+    eps2 = 0.5 * (eps + np.roll(eps, half, axis=1))
+    r = pulse_speed(rho2, t, L, eps=eps2)
+    assert r.copies == 2
+    for v in (r.speed, r.speed_centre, r.speed_correlation):
+        assert v == pytest.approx(-4.1, abs=1e-2)
+    assert r.position_rms < 0.1 * r.dx
+    one = pulse_speed(rho, t, L)
+    assert one.copies == 1 and r.width == pytest.approx(one.width, abs=one.dx)
