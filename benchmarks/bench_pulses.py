@@ -295,6 +295,17 @@ def pde_onset(path: str, *, Bs=(2.5, 7.5, 10.0), t_total=100.0, perturbation=1e-
 
 # --- figures -------------------------------------------------------------------------------------------------
 
+def _save(fig, folder: str, filename: str) -> str:
+    """Write a figure of this benchmark into ``folder`` and close it; its path."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    name = os.path.join(folder, filename)
+    fig.savefig(name, dpi=110)
+    plt.close(fig)
+    return name
+
+
 def _travelling(p) -> bool:
     """A measured pattern that moves rigidly: contrast, a straight track (< 1 cell rms) and a speed."""
     return (p.get("speed") is not None and p["contrast_end"] > 1e-3 and p["position_rms"] < p["dx"]
@@ -343,11 +354,7 @@ def figures(red: dict | None, pde_data: dict | None, folder: str, onset: dict | 
     ax.set_ylim(bottom=-0.3)
     ax.set_title(r"Pulse speed against contractility, B = 5 (k = 1, D = 0.5, $\zeta_2 = \alpha = 0.2$, c = 0)", fontsize=9)
     ax.legend(fontsize=6.5, loc="upper left")
-    fig.tight_layout()
-    name = os.path.join(folder, "pulse_speed_zeta1.png")
-    fig.savefig(name, dpi=110)
-    plt.close(fig)
-    written.append(name)
+    written.append(_save(fig, folder, "pulse_speed_zeta1.png"))
 
     if red is None:
         return written
@@ -370,11 +377,7 @@ def figures(red: dict | None, pde_data: dict | None, folder: str, onset: dict | 
     ax.set_ylabel(r"$\zeta_1$ at onset")
     ax.set_title(r"Onset of the travelling pulse (k = 1, D = 0.5, $\zeta_2 = \alpha = 0.2$, c = 0)", fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
-    fig.tight_layout()
-    name = os.path.join(folder, "pulse_onset_B.png")
-    fig.savefig(name, dpi=110)
-    plt.close(fig)
-    written.append(name)
+    written.append(_save(fig, folder, "pulse_onset_B.png"))
 
     # speed against B at zeta1 = 8 (boundary layer) and the reduction's speed at onset
     fig, ax = plt.subplots(figsize=(6.0, 4.2))
@@ -390,11 +393,7 @@ def figures(red: dict | None, pde_data: dict | None, folder: str, onset: dict | 
     ax.set_ylabel("speed")
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=7, loc="upper left")
-    fig.tight_layout()
-    name = os.path.join(folder, "pulse_speed_B.png")
-    fig.savefig(name, dpi=110)
-    plt.close(fig)
-    written.append(name)
+    written.append(_save(fig, folder, "pulse_speed_B.png"))
     name = _profile_figure(pde_data, folder)
     if name:
         written.append(name)
@@ -440,11 +439,7 @@ def _profile_figure(pde_data, folder, zeta1=20.0):
     axes[0].set_xlim(-2.5, 2.5)
     axes[0].legend(fontsize=6.5, loc="upper left")
     axes[0].set_title(rf"Pulse profile at $\zeta_1$ = {zeta1:g}, B = 5", fontsize=9)
-    fig.tight_layout()
-    name = os.path.join(folder, "pulse_profile.png")
-    fig.savefig(name, dpi=110)
-    plt.close(fig)
-    return name
+    return _save(fig, folder, "pulse_profile.png")
 
 
 def _lowest_pulses(pts) -> dict:
