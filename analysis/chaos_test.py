@@ -34,27 +34,55 @@ Why this statistic and not the estimator's own exponent on each
 surrogate: the exponent is costly (``N`` more estimator runs, with
 neighbouring embeddings), and on surrogates the estimators often fail
 outright (no linear region), which leaves no distribution to rank
-against. The prediction error is cheap (one KD-tree per surrogate, at most
+against. The prediction error itself is cheap (one KD-tree per series, at most
 :data:`MAX_REFERENCES` predictions), defined for any series, and the
 standard nonlinear-prediction statistic (Sugihara & May 1990; Kantz &
-Schreiber 2004, Sect. 4.2 and 7.1; TISEAN ``zeroth``). It uses the
-estimate's embedding (dimension, delay), predicts one delay ahead (one
-step for a map), from :data:`NEIGHBOURS` neighbours outside a Theiler
-window of one mean period, so that the prediction does not come from the
-point's own recent past. A series longer than :data:`MAX_TEST_SAMPLES` is
-tested on its first :data:`MAX_TEST_SAMPLES` samples (a few thousand
-predictions need no more).
+Schreiber 2004, Sect. 4.2 and 7.1; TISEAN ``zeroth``). It predicts one
+delay ahead (one step for a map), from :data:`NEIGHBOURS` neighbours
+outside a Theiler window of one mean period, so that the prediction does
+not come from the point's own recent past. A series longer than
+:data:`MAX_TEST_SAMPLES` is tested on its first :data:`MAX_TEST_SAMPLES`
+samples (a few thousand predictions need no more).
 
-A known limit, measured and not fixed (``benchmarks/bench_coverage.py
---surrogate-bias``; docs/estimators.md): on strongly correlated linear
-noise (AR(1) with phi >= 0.95 at 5000 samples) the test rejects more often
-than ``alpha`` (6 of 40 series). The data are more predictable than their
-surrogates by about 0.7 of the surrogates' spread, and as much against
-exact-periodogram Fourier surrogates, so the IAAFT iteration is not the
-cause (not established; one delay ahead such a series is no more
-predictable than its mean, and the arrangement of the slowest modes in the
-stretch, which no Fourier surrogate reproduces, may decide the statistic).
-End matching does not remove it.
+**The same procedure on the data and on every surrogate** (Theiler et al.
+1992): the statistic's data-adaptive choices, the delay (the
+estimator's rule: the autocorrelation's 1/e lag, or the earlier of it and
+the mutual information's minimum for the local-linear spectrum), the
+dimension (false nearest neighbours) and the Theiler window (the mean
+period), are made on the tested series and made again on each surrogate;
+only an embedding the user gave is held fixed. The test used to reuse the
+estimate's embedding, chosen on the data alone, for every surrogate. The
+false-nearest-neighbour criterion is itself a prediction test, of the
+coordinate one delay after the last, the very value the statistic
+predicts, and stops at the first dimension where the data's neighbours
+predict it well; reused on the surrogates, that choice favours the data.
+Re-chosen, the data's statistic moved up among its surrogates' by
++0.35 +- 0.14 of their spread (AR(1), phi = 0.95, 10 paired seeds). The
+price: one false-nearest-neighbour search per surrogate, which on
+noise-like series runs through all ten dimensions (``stchaos estimate``
+on 4000 samples of white noise: 6 s before, 60 s now, on a shared machine
+under a load of about 7).
+
+**A second cause, not removed** (``benchmarks/bench_coverage.py
+--surrogate-bias``; docs/estimators.md): Fourier surrogates are periodic,
+the data are not. The surrogates keep the data's *circular*
+autocorrelation, in which the pairs that wrap from the end to the start
+(uncorrelated in the data, as correlated as any other pair in a
+surrogate) count too, so inside the stretch a surrogate is less
+correlated at a lag ``k`` than the data by about ``k / n`` of the
+correlation. On AR(1) at 5000 samples the data's lag-``delay``
+autocorrelation lies +0.31 +- 0.09 of the surrogates' spread above theirs
+(40 seeds, end-matched; the same at phi = 0.99, +0.21 +- 0.07 at
+phi = 0.5, where the statistic's lags are short and it does no harm). The
+statistic spans ``dim x delay`` samples, about 200 at phi = 0.95 and 500
+at phi = 0.99, so there the data look a little more predictable than
+their surrogates. Measured after the change (Rosenstein's default
+estimate, 39 surrogates, 20 seeds): the null rejected in 3 of 20 AR(1)
+series with phi = 0.95 (4 before) and 0 of 20 with phi = 0.99 (2 before). End matching helps only
+as far as the ends continue each other. A statistic computed on the
+periodic continuation of the data and surrogates alike, or surrogates that
+are typical realisations of a fitted linear model (a different null), would
+address it; neither is done.
 
 References
 ----------
@@ -126,7 +154,8 @@ class ChaosTest:
     alpha : float
     statistic : dict
         ``name``, ``value`` (on the data), ``dim``, ``delay``, ``horizon``,
-        ``neighbours``, ``theiler``, ``n_references``.
+        ``neighbours``, ``theiler``, ``n_references`` (as chosen on the
+        data; each surrogate gets its own), ``embedding_choice``.
     surrogate_method : str
     surrogate_statistics : ndarray
         The statistic on each surrogate, ascending.
@@ -225,12 +254,16 @@ def default_references(n_candidates: int) -> np.ndarray:
     return np.unique(np.linspace(0, n_candidates - 1, min(n_candidates, MAX_REFERENCES)).round().astype(np.intp))
 
 
-def fallback_embedding(x, dim: int | None = None, delay: int | None = None) -> tuple[int, int, str]:
-    """The embedding the test uses when the estimate has none (its automatic choice failed).
+def fallback_embedding(x, dim: int | None = None, delay: int | None = None, *,
+                       delay_method: str = "autocorrelation", dim_method: str = "fnn") -> tuple[int, int, str]:
+    """The test's embedding of one series: what is given, the rest chosen as the estimators choose it.
 
-    The delay: the autocorrelation's ``1/e`` lag (else 1); the dimension:
-    false nearest neighbours, else :data:`FALLBACK_DIM`. Several channels:
-    ``dim = delay = 1``.
+    The delay: ``delay_method`` (:func:`analysis.embedding.choose_delay`;
+    where it finds none, 1); the dimension: ``dim_method`` at that delay
+    (:func:`analysis.embedding.choose_dimension`; where none meets the
+    criterion, :data:`FALLBACK_DIM`). Several channels: ``dim = delay = 1``
+    unless given. :func:`chaos_test` applies it to the data and to every
+    surrogate alike.
     """
     arr = as_multivariate(x)
     if arr.shape[1] > 1:
@@ -238,15 +271,21 @@ def fallback_embedding(x, dim: int | None = None, delay: int | None = None) -> t
     how = []
     if delay is None:
         try:
-            delay = choose_delay(arr[:, 0]).delay
+            delay = choose_delay(arr[:, 0], delay_method).delay
         except EstimatorFailure:
-            delay, _ = 1, how.append("delay 1 (the autocorrelation stays above 1/e)")
+            delay, _ = 1, how.append(f"delay 1 (no {delay_method} delay)")
     if dim is None:
         try:
-            dim = choose_dimension(arr[:, 0], delay).dim
+            dim = choose_dimension(arr[:, 0], delay, dim_method).dim
         except EstimatorFailure:
-            dim, _ = FALLBACK_DIM, how.append(f"dim {FALLBACK_DIM} (no dimension met the fnn criterion)")
+            dim, _ = FALLBACK_DIM, how.append(f"dim {FALLBACK_DIM} (no dimension met the {dim_method} criterion)")
     return dim, delay, "; ".join(how) or "automatic"
+
+
+def theiler_window(x) -> int:
+    """The test's Theiler window: one mean period (the largest over channels), at most a tenth of the series."""
+    arr = as_multivariate(x)
+    return int(min(max(mean_period(arr[:, c]) for c in range(arr.shape[1])), arr.shape[0] // 10))
 
 
 def decide(p_value: float | None, alpha: float, exponent: float | None, uncertainty: float | None,
@@ -272,7 +311,8 @@ def decide(p_value: float | None, alpha: float, exponent: float | None, uncertai
 def chaos_test(x, exponent: float | None = None, uncertainty: float | None = None, *, dim: int | None = None,
                delay: int | None = None, estimate_error: str | None = None, n_surrogates: int = N_SURROGATES,
                rng: np.random.Generator | None = None, seed: int | None = None, alpha: float = ALPHA,
-               neighbours: int = NEIGHBOURS, groups=None) -> ChaosTest:
+               neighbours: int = NEIGHBOURS, groups=None, delay_method: str = "autocorrelation",
+               dim_method: str = "fnn") -> ChaosTest:
     """Test a series against linear-noise surrogates and combine the result with its exponent's interval.
 
     Parameters
@@ -284,7 +324,10 @@ def chaos_test(x, exponent: float | None = None, uncertainty: float | None = Non
         The largest exponent and its standard uncertainty (``None``: the
         estimator gave none; see ``estimate_error``).
     dim, delay : int, optional
-        The estimate's embedding; ``None``: :func:`fallback_embedding`.
+        The embedding, if given (by the user, not chosen from these data);
+        ``None``: chosen by :func:`fallback_embedding` with ``delay_method``
+        and ``dim_method`` (the estimator's rules) on the tested series,
+        and again on each surrogate (module docstring).
     estimate_error : str, optional
         Why the estimator gave no exponent.
     n_surrogates : int
@@ -296,6 +339,8 @@ def chaos_test(x, exponent: float | None = None, uncertainty: float | None = Non
         Significance level (one-sided).
     neighbours : int
         Of the local-constant predictor.
+    delay_method, dim_method : str
+        The rules of the automatic choices (as :func:`analysis.embedding.embed`).
     groups : list of array_like of int, optional
         Channels predicted together (each group is one state, e.g. one
         window of a field); the statistic is the mean of the groups'
@@ -328,39 +373,60 @@ def chaos_test(x, exponent: float | None = None, uncertainty: float | None = Non
     rng = np.random.default_rng(seed) if rng is None else rng
     multi = arr.shape[1] > 1
     method = "multivariate IAAFT" if multi else "IAAFT"
-    auto_dim, auto_delay, how = fallback_embedding(arr, dim, delay)
-    start, stop = end_matched(arr[:MAX_TEST_SAMPLES], lag=auto_delay)
+    given = dict(dim=dim, delay=delay, delay_method=delay_method, dim_method=dim_method)
+    lag = delay if delay is not None else 1 if multi else fallback_embedding(
+        arr[:MAX_TEST_SAMPLES], 1, None, delay_method=delay_method)[1]
+    start, stop = end_matched(arr[:MAX_TEST_SAMPLES], lag=lag)
     sub = arr[start:stop]
-    theiler = min(max(mean_period(sub[:, c]) for c in range(sub.shape[1])), sub.shape[0] // 10)
+    name = "local-constant prediction error" + ("" if groups is None else f" (mean of {len(groups)} groups)")
+    groups = [np.arange(sub.shape[1])] if groups is None else [np.asarray(g, dtype=np.intp) for g in groups]
+    choose = {"dim": dim, "delay": delay} if multi else given  # several channels: no automatic choice
+
+    def setup(y):
+        """The data-adaptive choices, made on ``y`` itself (the same rule for the data and every surrogate)."""
+        d, tau, how = fallback_embedding(y, **choose)
+        w = theiler_window(y)
+        n_cand = y.shape[0] - (d - 1) * tau - tau  # horizon = delay
+        refs = default_references(n_cand) if n_cand > 0 else np.zeros(0, dtype=np.intp)
+        fits = refs.size >= MIN_REFERENCES and n_cand >= neighbours + 2 * w + 2
+        return d, tau, w, refs, how, fits
+
+    def statistic(y, d, tau, w, refs):
+        return float(np.mean([prediction_error(y[:, g], d, tau, tau, neighbours=neighbours, theiler=w, references=refs)
+                              for g in groups]))
+
+    auto_dim, auto_delay, theiler, refs, how, fits = setup(sub)
     horizon = auto_delay
-    stat = {"name": "local-constant prediction error" + ("" if groups is None else f" (mean of {len(groups)} groups)"),
-            "value": None, "dim": auto_dim, "delay": auto_delay,
+    rechosen = not multi and (dim is None or delay is None)
+    stat = {"name": name, "value": None, "dim": auto_dim, "delay": auto_delay,
             "horizon": horizon, "neighbours": neighbours, "theiler": int(theiler), "n_references": 0,
-            "embedding_choice": "the estimate's" if (dim is not None and delay is not None) else how}
+            "embedding_choice": ("given" if dim is not None and delay is not None else how if multi else
+                                 f"{how}, on the tested series and again on each surrogate")}
     info = {"end_matched": [start, stop], "max_iterations": None, "max_spectrum_mismatch": None, "seed": seed}
-    n_cand = sub.shape[0] - (auto_dim - 1) * auto_delay - horizon
-    refs = default_references(max(n_cand, 0)) if n_cand > 0 else np.zeros(0, dtype=np.intp)
-    if refs.size < MIN_REFERENCES or n_cand < neighbours + 2 * theiler + 2:
+    if not fits:
         verdict, reason = "undecided", (f"too short for the test: {sub.shape[0]} samples give {refs.size} predictions "
                                         f"{horizon} samples ahead in dim={auto_dim}, delay={auto_delay} "
                                         f"(at least {MIN_REFERENCES} needed)")
         return ChaosTest(verdict, reason, None, n_surrogates, alpha, stat, method, np.zeros(0), exponent, uncertainty,
                          surrogates=info, wall_s=time.perf_counter() - t0)
-    opts = dict(neighbours=neighbours, theiler=int(theiler), references=refs)
-    groups = [np.arange(sub.shape[1])] if groups is None else [np.asarray(g, dtype=np.intp) for g in groups]
-
-    def statistic(y):
-        y = y[:, None] if y.ndim == 1 else y
-        return float(np.mean([prediction_error(y[:, g], auto_dim, auto_delay, horizon, **opts) for g in groups]))
-
-    value = statistic(sub)
+    value = statistic(sub, auto_dim, auto_delay, theiler, refs)
     surr = iaaft(sub if multi else sub[:, 0], n_surrogates, rng)
-    values = np.sort([statistic(s) for s in surr.values])
+    values, unfit = [], 0
+    for s in surr.values:
+        s = s[:, None] if s.ndim == 1 else s
+        choice = setup(s) if rechosen else (auto_dim, auto_delay, theiler, refs, how, True)
+        if not choice[-1]:  # the surrogate's own choice leaves too few predictions: the data's choice
+            choice, unfit = (auto_dim, auto_delay, theiler, refs, how, True), unfit + 1
+        values.append(statistic(s, *choice[:4]))
+    values = np.sort(values)
     p = (1 + int(np.sum(values <= value))) / (n_surrogates + 1)
     stat.update(value=value, n_references=int(refs.size))
     info.update(max_iterations=int(surr.iterations.max()), max_spectrum_mismatch=float(surr.spectrum_mismatch.max()))
     verdict, reason = decide(p, alpha, exponent, uncertainty, POSITIVE_Z, estimate_error)
     warnings = []
+    if unfit:
+        warnings.append(f"{unfit} of {n_surrogates} surrogates chose an embedding too large for the test and were "
+                        f"tested in the data's (dim={auto_dim}, delay={auto_delay})")
     worst = info["max_spectrum_mismatch"]
     if worst > SPECTRUM_MISMATCH_WARNING:
         warnings.append(f"the surrogates match the data's Fourier amplitudes only to {worst:.0%} (IAAFT cannot do "
@@ -441,13 +507,14 @@ def estimate_with_test(x, method: str = "rosenstein", *, n_surrogates: int = N_S
         res, error = None, str(err)
     if res is None:
         exponent = unc = None
-        dim, delay = options.get("dim"), options.get("delay")
     elif method == "spectrum":
         exponent, unc = float(res.exponents[0]), float(res.uncertainty[0])
-        dim, delay = res.embedding.dim, res.embedding.delay
     else:
         exponent, unc = res.exponent, res.uncertainty
-        dim, delay = res.embedding.dim, res.embedding.delay
-    test = chaos_test(x, exponent, unc, dim=dim, delay=delay, estimate_error=error, n_surrogates=n_surrogates,
-                      rng=rng, seed=seed, alpha=alpha)
+    # the embedding as given, else chosen by the estimator's rules on the data and on each surrogate alike: the
+    # estimate's own choice was made on the data alone (module docstring)
+    default_delay = "earliest" if method == "spectrum" else "autocorrelation"
+    rules = dict(delay_method=options.get("delay_method") or default_delay, dim_method=options.get("dim_method", "fnn"))
+    test = chaos_test(x, exponent, unc, dim=options.get("dim"), delay=options.get("delay"), estimate_error=error,
+                      n_surrogates=n_surrogates, rng=rng, seed=seed, alpha=alpha, **rules)
     return TestedEstimate(method=method, result=res, error=error, chaos_test=test)

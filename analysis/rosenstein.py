@@ -12,6 +12,18 @@ out as they reach the end of the series).
 The neighbour search uses a KD-tree (:mod:`analysis.neighbours`), never an
 N x N distance matrix, so 10^6 points are routine.
 
+The nearest neighbour is the method's one choice of neighbourhood, and its
+distance sets where the curve starts. On a clean attractor any close
+neighbour separates at the same rate, so the slope must not depend on it;
+observational noise sets a floor of distances, the nearest neighbours sit
+on it, their separation is partly noise that does not grow, and the slope
+falls short (Kantz & Schreiber 2004, Sect. 5.3: a slope is an exponent only
+if it is the same for a range of neighbourhood sizes). The systematic part therefore also holds the
+estimates from neighbours about 2 and 4 times as far as the nearest
+(:data:`DISTANCE_FACTORS`; the same span, a factor 4, over which
+:func:`analysis.kantz.kantz` varies its radius), chosen by rank from the
+measured neighbour distances (:func:`distance_ranks`).
+
 References
 ----------
 .. [1] M. T. Rosenstein, J. J. Collins, C. J. De Luca, "A practical method
@@ -19,28 +31,69 @@ References
    Physica D 65, 117 (1993).
 .. [2] nolds ``lyap_r`` (C. Schölzel), the reference implementation this one
    is checked against.
+.. [3] H. Kantz, T. Schreiber, "Nonlinear Time Series Analysis", 2nd ed.,
+   Cambridge (2004), section 5.3.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from analysis.divergence_curve import (HORIZON_START, N_BATCHES, LargestExponentResult, PairDistances,
-                                       add_embedding_systematic, batch_of, batch_sum, follow, followed_length,
-                                       largest_exponent, plateau_level, prepare)
+from analysis.divergence_curve import (HORIZON_START, N_BATCHES, PILOT_REFERENCES, LargestExponentResult,
+                                       PairDistances, add_embedding_systematic, add_systematic, batch_of, batch_sum,
+                                       follow, followed_length, largest_exponent, plateau_level, prepare)
 from analysis.neighbours import theiler_neighbours
 from analysis.line_fits import REGION_MIN_RISE, REGION_REL_TOL
-from analysis.validation import check_length
+from analysis.validation import check_int, check_length
 
-def min_length(dim: int = 1, delay: int = 1, theiler: int = 0, horizon: int = HORIZON_START) -> int:
+#: The alternative neighbours start about this many times as far as the nearest (median over reference points).
+DISTANCE_FACTORS = (2.0, 4.0)
+#: Highest neighbour rank an alternative may use (a farther factor is then only approached).
+MAX_RANK = 32
+
+
+def min_length(dim: int = 1, delay: int = 1, theiler: int = 0, horizon: int = HORIZON_START,
+               neighbour_rank: int = 1) -> int:
     """Shortest series :func:`rosenstein` accepts for these parameters.
 
     ``(dim - 1) * delay`` samples for the first delay vector, ``horizon - 1``
-    more to follow a pair, and ``2 * theiler + 1`` more so that every
-    reference point has a candidate outside its Theiler window (the count of
-    nolds' ``lyap_r_len``).
+    more to follow a pair, and ``2 * theiler + neighbour_rank`` more so that
+    every reference point has that many candidates outside its Theiler
+    window (with rank 1 the count of nolds' ``lyap_r_len``).
     """
-    return followed_length(dim, delay, theiler, horizon)
+    return followed_length(dim, delay, theiler, horizon) - 1 + check_int(neighbour_rank, "neighbour_rank")
+
+
+def distance_ranks(dist: np.ndarray, factors=DISTANCE_FACTORS) -> list[tuple[int, float]]:
+    """Neighbour ranks whose distance is about ``factors`` times the nearest neighbour's.
+
+    Parameters
+    ----------
+    dist : ndarray, shape (n_references, k)
+        Distances of each reference point to its ``k`` nearest neighbours
+        outside the Theiler window (``inf`` where there are fewer).
+    factors : sequence of float
+
+    Returns
+    -------
+    list of (rank, factor)
+        For each factor, the smallest rank (1-based, at most ``k``) whose
+        median distance is at least that factor times the median nearest
+        distance (else rank ``k``), with the measured factor of that rank;
+        each rank once, ranks above 1 only.
+    """
+    finite = np.all(np.isfinite(dist), axis=1)
+    med = np.median(dist[finite], axis=0) if finite.any() else np.full(dist.shape[1], np.nan)
+    if not (med[0] > 0 and np.all(np.isfinite(med))):
+        return []
+    ratio = med / med[0]
+    out = []
+    for f in factors:
+        above = np.nonzero(ratio >= f)[0]
+        r = int(above[0]) + 1 if above.size else dist.shape[1]
+        if r > 1 and r not in [o[0] for o in out]:
+            out.append((r, float(ratio[r - 1])))
+    return out
 
 
 def divergence_curve(dist_of: PairDistances, i, j, n_batches: int = N_BATCHES):
@@ -84,6 +137,7 @@ def rosenstein(
     rel_tol: float = REGION_REL_TOL,
     min_rise: float = REGION_MIN_RISE,
     systematic: bool = True,
+    neighbour_rank: int = 1,
 ) -> LargestExponentResult:
     """Largest Lyapunov exponent of a series by Rosenstein's method.
 
@@ -114,14 +168,23 @@ def rosenstein(
     systematic : bool
         Also estimate at the neighbouring embeddings
         (:func:`analysis.divergence_curve.neighbouring_embeddings`: up to 3
-        more estimates at the final horizon) for the systematic part of the
-        uncertainty; ``False``: the fit region's part only.
+        more estimates at the final horizon) and from the neighbours about 2
+        and 4 times as far as the nearest (:func:`distance_ranks`: up to 2
+        more) for the systematic part of the uncertainty; ``False``: the fit
+        region's part only.
+    neighbour_rank : int
+        Follow each reference point's ``neighbour_rank``-th nearest
+        neighbour outside the Theiler window (1: the nearest, Rosenstein's
+        choice; the systematic part's alternatives use others).
 
     Returns
     -------
     LargestExponentResult
         ``uncertainty`` includes the systematic parts (see
-        :mod:`analysis.divergence_curve`).
+        :mod:`analysis.divergence_curve`); ``systematic["neighbour_distance"]``
+        lists the alternative neighbours (``neighbour_rank``, the measured
+        ``distance_factor`` of their median distance to the nearest's) and
+        their exponents.
 
     Raises
     ------
@@ -132,12 +195,15 @@ def rosenstein(
     References
     ----------
     .. [1] M. T. Rosenstein, J. J. Collins, C. J. De Luca, Physica D 65, 117 (1993).
+    .. [2] H. Kantz, T. Schreiber, "Nonlinear Time Series Analysis" (2004), Sect. 5.3.
     """
+    rank = check_int(neighbour_rank, "neighbour_rank")
     setup = prepare(x, dim, delay, theiler, dt, horizon, n_batches, dim_method=dim_method,
                     delay_method=delay_method)
     emb, w, h, X, nv = setup.embedding, setup.theiler, setup.horizon, setup.vectors, setup.n_vectors
-    check_length(setup.series.shape[0], min_length(emb.dim, emb.delay, w, h),
-                 f"Rosenstein's method (dim={emb.dim}, delay={emb.delay}, theiler={w}, horizon={h})",
+    check_length(setup.series.shape[0], min_length(emb.dim, emb.delay, w, h, rank),
+                 f"Rosenstein's method (dim={emb.dim}, delay={emb.delay}, theiler={w}, horizon={h}"
+                 + (f", neighbour_rank={rank})" if rank > 1 else ")"),
                  "use a longer series, or a smaller dim, delay, theiler window or horizon")
     plateau = plateau_level(X, "mean_log")
 
@@ -145,16 +211,36 @@ def rosenstein(
         # references and neighbours among the first nv - h + 1 vectors: every pair is followed h steps
         n_traj = nv - h + 1
         q = np.arange(0, n_traj, stride)
-        d, j = theiler_neighbours(X[:n_traj], 1, w, queries=q)
-        ok = j[:, 0] >= 0
+        d, j = theiler_neighbours(X[:n_traj], rank, w, queries=q)
+        ok = j[:, rank - 1] >= 0
         dist_of = PairDistances(setup.series, h, emb.dim, emb.delay)  # the vectors are delays of these rows
-        return divergence_curve(dist_of, q[ok], j[ok, 0], setup.n_batches)
+        return divergence_curve(dist_of, q[ok], j[ok, rank - 1], setup.n_batches)
 
     sums, counts = follow(setup, curve_at, plateau)
     res = largest_exponent("rosenstein", setup, sums, counts, plateau, fit_region=fit_region, rel_tol=rel_tol,
-                           min_rise=min_rise)
+                           min_rise=min_rise, neighbour_parameters={"neighbour_rank": rank})
     if systematic:
+        again = dict(dt=dt, theiler=w, horizon=sums.shape[1], fit_region=fit_region, n_batches=n_batches,
+                     rel_tol=rel_tol, min_rise=min_rise, systematic=False)
         add_embedding_systematic(res, lambda dim, delay: rosenstein(
-            x, dt=dt, dim=dim, delay=delay, theiler=w, horizon=sums.shape[1], fit_region=fit_region, n_batches=n_batches,
-            rel_tol=rel_tol, min_rise=min_rise, systematic=False))
+            x, dim=dim, delay=delay, neighbour_rank=rank, **again))
+        # the neighbours' distance: about 2 and 4 times the nearest (see the module's docstring)
+        n_traj = nv - sums.shape[1] + 1
+        q = np.arange(0, n_traj, max(1, n_traj // PILOT_REFERENCES))
+        d, _ = theiler_neighbours(X[:n_traj], max(1, min(MAX_RANK, n_traj - 2 * w - 1)), w, queries=q)
+        ranks = [(r, f) for r, f in distance_ranks(d) if r != rank]
+        add_systematic(res, "neighbour_distance", [{"neighbour_rank": r} for r, _ in ranks],
+                       lambda neighbour_rank: rosenstein(x, dim=emb.dim, delay=emb.delay,
+                                                         neighbour_rank=neighbour_rank, **again))
+        alternatives = res.systematic["neighbour_distance"]["alternatives"]
+        for entry, (_, factor) in zip(alternatives, ranks):
+            entry["distance_factor"] = factor
+        farther = [e["exponent"] for e in alternatives if "exponent" in e]
+        if farther and len(farther) == len(alternatives) and \
+                min(farther) - res.exponent > 2 * res.uncertainty_statistical:
+            res.warnings.append(
+                f"the exponent grows with the neighbours' distance ({res.exponent:.4g} from the nearest, "
+                + ", ".join(f"{v:.4g} from {e['distance_factor']:.2g} times as far" for v, e in zip(farther, alternatives))
+                + "): the nearest neighbours are likely at the noise floor of the data, and the exponent low; "
+                "the uncertainty includes the spread")
     return res

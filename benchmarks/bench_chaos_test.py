@@ -3,10 +3,11 @@
 For Lorenz-63 x (dt = 0.01, stchaos's RK4, after a transient of t = 100)
 and Hénon x, at each length: the default Rosenstein estimate (with its
 neighbouring embeddings for the systematic uncertainty), then the chaos test
-with the estimate's embedding and the default 39 IAAFT surrogates (of at
+as ``stchaos estimate`` runs it (the embedding chosen on the tested series
+and again on each surrogate) with the default 39 IAAFT surrogates (of at
 most the first 16384 samples: analysis.chaos_test.MAX_TEST_SAMPLES), split
-into making the surrogates and computing the statistic on the data and on
-each of them. One run each (the machine is shared; the figures are what one
+into making the surrogates, choosing one surrogate's embedding, and
+computing the statistic on one series. One run each (the machine is shared; the figures are what one
 call costs, not a best of several).
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_chaos_test.py [--lengths 10000,100000]
@@ -22,7 +23,7 @@ import numpy as np
 
 from analysis import chaos_test as ct
 from analysis.rosenstein import rosenstein
-from analysis.surrogates import end_matched, iaaft
+from analysis.surrogates import iaaft
 from solvers.schemes import make_stepper
 from stchaos.models.systems import get_system
 
@@ -53,18 +54,23 @@ def measure(x, dt) -> dict:
     res = rosenstein(x, dt=dt)
     t_est = time.perf_counter() - t0
     t0 = time.perf_counter()
-    test = ct.chaos_test(x, res.exponent, res.uncertainty, dim=res.embedding.dim, delay=res.embedding.delay, seed=0)
+    # as `stchaos estimate` runs it: the embedding chosen on the tested series and again on each surrogate
+    test = ct.chaos_test(x, res.exponent, res.uncertainty, seed=0)
     t_test = time.perf_counter() - t0
-    # the two parts of the test, again, separately (on the samples the test uses)
-    a, b = end_matched(x[:ct.MAX_TEST_SAMPLES])
+    # the parts of the test, again, separately (on the samples the test uses)
+    a, b = test.surrogates["end_matched"]
     t0 = time.perf_counter()
     surr = iaaft(x[a:b], ct.N_SURROGATES, np.random.default_rng(0))
     t_surr = time.perf_counter() - t0
     s = test.statistic
     t0 = time.perf_counter()
+    ct.fallback_embedding(surr.values[0])
+    t_choice = time.perf_counter() - t0
+    t0 = time.perf_counter()
     ct.prediction_error(x[a:b], s["dim"], s["delay"], s["horizon"], theiler=s["theiler"])
     t_stat = time.perf_counter() - t0
     return {"n": int(x.size), "estimate_s": t_est, "chaos_test_s": t_test, "surrogates_s": t_surr,
+            "embedding_choice_per_surrogate_s": t_choice,
             "statistic_per_series_s": t_stat, "iaaft_iterations_max": int(surr.iterations.max()),
             "verdict": test.verdict, "p_value": test.p_value, "exponent": res.exponent,
             "uncertainty": res.uncertainty, "dim": res.embedding.dim, "delay": res.embedding.delay,
@@ -82,7 +88,9 @@ def main(argv=None):
             r = {"series": name, **measure(x, dt)}
             out["runs"].append(r)
             print(f"# {name:10s} n={n:>6d}: estimate {r['estimate_s']:6.1f} s, chaos test {r['chaos_test_s']:6.1f} s "
-                  f"(surrogates {r['surrogates_s']:.1f} s, statistic {r['statistic_per_series_s']:.2f} s per series), "
+                  f"(surrogates {r['surrogates_s']:.1f} s, embedding choice "
+                  f"{r['embedding_choice_per_surrogate_s']:.2f} s and "
+                  f"statistic {r['statistic_per_series_s']:.2f} s per series), "
                   f"{r['verdict']}", flush=True)
     print(json.dumps(out, allow_nan=False))
 

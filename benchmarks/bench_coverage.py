@@ -43,7 +43,9 @@ exponent.
 ``--surrogate-bias SERIES`` (``ar1``, ``ar1:PHI``, ``noise``; with
 ``--circular`` a circular Gaussian process of the same spectrum) measures
 instead where the chaos test's statistic on the data falls among its
-IAAFT and exact Fourier surrogates (:func:`surrogate_bias`).
+IAAFT and exact Fourier surrogates (:func:`surrogate_bias`; the embedding
+chosen on each surrogate as the test does, or with ``--data-embedding``
+the data's for all, as the test did before).
 
 Run (the full study, about an hour on 2 cores with every method):
 
@@ -285,7 +287,8 @@ def null_study(name: str, method: str, seeds: int) -> dict:
             **({"n_positive": {str(v): npos.count(v) for v in sorted(set(npos), key=str)}} if npos else {})}
 
 
-def surrogate_bias(kind: str, seeds: int, n_surrogates: int = 39, circular: bool = False) -> dict:
+def surrogate_bias(kind: str, seeds: int, n_surrogates: int = 39, circular: bool = False,
+                   data_embedding: bool = False) -> dict:
     """Where the data's test statistic falls among its surrogates', for a linear series (the test's null).
 
     Per seed: the statistic of :func:`analysis.chaos_test.chaos_test` on the
@@ -293,17 +296,28 @@ def surrogate_bias(kind: str, seeds: int, n_surrogates: int = 39, circular: bool
     against Fourier surrogates with random phases and the exact periodogram
     (no amplitude adjustment: for Gaussian data the ideal constrained
     realisations), as ``z = (data - mean) / sd`` of each. Under an exact
-    null the mean z is 0. ``circular=True`` replaces the AR(1) series by a
+    null the mean z is 0. As the test does it, the embedding (delay by the
+    autocorrelation, dimension by false nearest neighbours) and the Theiler
+    window are chosen on the data and again on each surrogate;
+    ``data_embedding=True``: the data's choice for all of them (the test
+    before that change). ``circular=True`` replaces the AR(1) series by a
     circular Gaussian process with the same spectrum (coefficients drawn in
     the frequency domain), for which the Fourier surrogates are exact.
     """
     from scipy import fft
 
     from analysis import chaos_test as ct
-    from analysis.embedding import mean_period
     from analysis.surrogates import end_matched, iaaft
 
-    z_ia, z_ft = [], []
+    def setup(y):
+        dim, delay, _ = ct.fallback_embedding(y)
+        return dim, delay, ct.theiler_window(y)
+
+    def stat(y, dim, delay, theiler):
+        refs = ct.default_references(y.size - dim * delay)
+        return ct.prediction_error(y, dim, delay, delay, neighbours=ct.NEIGHBOURS, theiler=theiler, references=refs)
+
+    z_ia, z_ft, dims = [], [], []
     for seed in range(seeds):
         x, _ = null_series(kind, seed)
         rng = np.random.default_rng(seed)
@@ -313,27 +327,28 @@ def surrogate_bias(kind: str, seeds: int, n_surrogates: int = 39, circular: bool
             c = (rng.standard_normal(w.size) + 1j * rng.standard_normal(w.size)) / np.abs(1 - phi * np.exp(-1j * w))
             c[0] = 0.0
             x = fft.irfft(c, n=N)
-        dim, delay, _ = ct.fallback_embedding(x)
-        a, b = end_matched(x, lag=delay)
+        a, b = end_matched(x, lag=ct.fallback_embedding(x, 1)[1])
         sub = x[a:b]
-        opts = dict(neighbours=ct.NEIGHBOURS, theiler=int(min(mean_period(sub), sub.size // 10)),
-                    references=ct.default_references(sub.size - dim * delay))
-        stat = lambda y: ct.prediction_error(y, dim, delay, delay, **opts)  # noqa: E731
-        d = stat(sub)
-        v_ia = np.array([stat(y) for y in iaaft(sub, n_surrogates, rng).values])
+        mine = setup(sub)
+        d = stat(sub, *mine)
+        each = (lambda y: stat(y, *mine)) if data_embedding else (lambda y: stat(y, *setup(y)))  # noqa: E731
+        v_ia = np.array([each(y) for y in iaaft(sub, n_surrogates, rng).values])
         spec = fft.rfft(sub - sub.mean())
         ph = rng.uniform(0, 2 * np.pi, (n_surrogates, spec.size))
         ph[:, 0] = 0.0
         if sub.size % 2 == 0:
             ph[:, -1] = 0.0
-        v_ft = np.array([stat(y) for y in fft.irfft(spec * np.exp(1j * ph), n=sub.size)])
+        v_ft = np.array([each(y) for y in fft.irfft(spec * np.exp(1j * ph), n=sub.size)])
         z_ia.append((d - v_ia.mean()) / v_ia.std())
         z_ft.append((d - v_ft.mean()) / v_ft.std())
-        print(f"# {kind} seed {seed}: z vs IAAFT {z_ia[-1]:+.2f}, vs Fourier {z_ft[-1]:+.2f}", flush=True)
+        dims.append(mine[0])
+        print(f"# {kind} seed {seed}: dim {mine[0]}, z vs IAAFT {z_ia[-1]:+.2f}, vs Fourier {z_ft[-1]:+.2f}",
+              flush=True)
     se = lambda z: float(np.std(z, ddof=1) / math.sqrt(len(z)))  # noqa: E731
-    return {"series": kind, "circular": circular, "n_seeds": seeds, "n_surrogates": n_surrogates,
-            "mean_z_iaaft": float(np.mean(z_ia)), "mean_z_iaaft_se": se(z_ia),
-            "mean_z_fourier": float(np.mean(z_ft)), "mean_z_fourier_se": se(z_ft), "z_iaaft": z_ia, "z_fourier": z_ft}
+    return {"series": kind, "circular": circular, "data_embedding": data_embedding, "n_seeds": seeds,
+            "n_surrogates": n_surrogates, "mean_z_iaaft": float(np.mean(z_ia)), "mean_z_iaaft_se": se(z_ia),
+            "mean_z_fourier": float(np.mean(z_ft)), "mean_z_fourier_se": se(z_ft), "z_iaaft": z_ia, "z_fourier": z_ft,
+            "data_dims": dims}
 
 
 def main(argv=None):
@@ -347,9 +362,12 @@ def main(argv=None):
                     help="instead: the chaos test's statistic on a linear series (ar1, ar1:PHI, noise) against its "
                          "IAAFT and exact Fourier surrogates (see surrogate_bias)")
     ap.add_argument("--circular", action="store_true", help="with --surrogate-bias: a circular Gaussian process")
+    ap.add_argument("--data-embedding", action="store_true",
+                    help="with --surrogate-bias: the data's embedding for every surrogate (the test before the change)")
     args = ap.parse_args(argv)
     if args.surrogate_bias:
-        report = surrogate_bias(args.surrogate_bias, args.seeds, circular=args.circular)
+        report = surrogate_bias(args.surrogate_bias, args.seeds, circular=args.circular,
+                                data_embedding=args.data_embedding)
         text = json.dumps(report, allow_nan=False)
         if args.out:
             with open(args.out, "w") as f:

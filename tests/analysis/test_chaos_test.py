@@ -18,10 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.chaos_test import VERDICTS, chaos_test, decide, estimate_with_test, prediction_error
+from analysis.chaos_test import (VERDICTS, chaos_test, decide, estimate_with_test, fallback_embedding,
+                                 prediction_error, theiler_window)
 from analysis.kantz import kantz
 from analysis.local_linear_spectrum import lyapunov_spectrum_from_data
 from analysis.rosenstein import rosenstein
+from analysis.surrogates import iaaft
 from analysis.validation import DataError
 
 from known_series import ar1, henon, logistic, noise, noisy_sine, quasi_periodic
@@ -89,17 +91,16 @@ def test_lorenz_x_is_chaotic_and_covered(lorenz_xyz):
     assert abs(lam - LORENZ_L1) <= 2 * u and u < 0.3
 
 
-@pytest.mark.parametrize("method", [
-    pytest.param("rosenstein", marks=pytest.mark.xfail(
-        strict=True, reason="noise bends the short linear region: 0.638 +- 0.024 against ln 2 (2.3 uncertainties); "
-                            "measured, not hidden")),
-    "kantz",
-])
+@pytest.mark.parametrize("method", ["rosenstein", "kantz"])
 def test_logistic_with_small_noise(method):
     t = estimate_with_test(logistic(noise_level=1e-3), method, seed=0)
     assert t.verdict == "chaotic", t.chaos_test.reason
     lam, u = _exponent(t)
     assert abs(lam - LN2) <= 2 * u, (lam, u)
+    if method == "rosenstein":  # covered because the spread over the neighbours' distance states the noise bias
+        alternatives = t.result.systematic["neighbour_distance"]["alternatives"]
+        assert all(a["exponent"] > lam for a in alternatives) and abs(lam - LN2) > 2 * t.result.uncertainty_statistical
+        assert any("noise floor" in w for w in t.result.warnings)
 
 
 def test_local_linear_spectrum_of_lorenz_x_with_its_automatic_delay(lorenz_xyz):
@@ -144,6 +145,25 @@ def test_p_value_is_rank_based_and_reproducible():
     assert not np.array_equal(few.surrogate_statistics, other.surrogate_statistics)
     d = few.to_dict()
     assert d["surrogate_statistics"] == sorted(d["surrogate_statistics"]) and len(d["surrogate_statistics"]) == 9
+
+
+def test_each_surrogate_gets_the_procedure_the_data_get():
+    # Theiler et al. (1992): every data-adaptive choice (delay, dimension, Theiler window) is made again on each
+    # surrogate; the data's own choice, reused, selects for the data's predictability (docs/estimators.md)
+    x = logistic(1500)
+    t = chaos_test(x, None, None, n_surrogates=5, seed=2)
+    a, b = t.surrogates["end_matched"]
+    assert t.statistic["dim"] == 1  # the surrogates, noise-like, get FALLBACK_DIM: a choice that differs
+
+    def by_hand(y):
+        dim, delay, _ = fallback_embedding(y)
+        return prediction_error(y, dim, delay, delay, theiler=theiler_window(y))
+
+    assert t.statistic["value"] == by_hand(x[a:b])
+    surrogates = iaaft(x[a:b], 5, np.random.default_rng(2)).values
+    np.testing.assert_array_equal(t.surrogate_statistics, np.sort([by_hand(s) for s in surrogates]))
+    given = chaos_test(x, None, None, dim=t.statistic["dim"], delay=t.statistic["delay"], n_surrogates=5, seed=2)
+    assert given.statistic["embedding_choice"] == "given" and given.statistic["value"] == t.statistic["value"]
 
 
 def test_too_short_is_undecided():

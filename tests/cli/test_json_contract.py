@@ -89,7 +89,8 @@ CONVERGENCE_EXPONENT = {"index", "stderr", "error_method", "batch_stderr", "bloc
                         "plateau_level", "plateau_blocks", "blocking_bound", "tau_int", "tau_int_time",
                         "tau_int_window", "decorrelation_time", "decorrelated", "n_independent", "halves_z",
                         "change_points"}
-QR_INTERVAL_CHECK = {"spread_per_interval", "limit", "ok", "suggested_qr_time"}
+QR_INTERVAL_CHECK = {"spread_per_interval", "spread_per_interval_p95", "share_beyond_limit", "limit", "ok",
+                     "suggested_qr_time"}
 SPECTRUM_NUMERICS = {"scheme", "dt", "qr_every", "t_transient", "t_align", "t_total", "exponents", "tangent_dim",
                      "tangent_space", "seed", "tol", "scene"}
 LINEAR_FIT = {"slope", "slope_stderr", "intercept", "intercept_stderr", "r2", "n"}
@@ -192,9 +193,11 @@ KEYS = {
     "estimate": {
         "": ROSENSTEIN_KANTZ,
         "parameters_used": {"dim", "delay", "channels", "dim_choice", "delay_choice", "theiler", "theiler_choice",
-                            "horizon", "horizon_choice", "fit_region", "fit_region_choice", "dt", "n_batches", "norm",
-                            "plateau_level", "dt_source", "source"},
+                            "neighbour_rank", "horizon", "horizon_choice", "fit_region", "fit_region_choice", "dt",
+                            "n_batches", "norm", "plateau_level", "dt_source", "source"},
         **SYSTEMATIC,
+        "systematic": {"fit_region", "embedding", "neighbour_distance"},
+        "systematic.neighbour_distance": {"alternatives", "rms_deviation"},
         **CHAOS_TEST_KEYS,
     },
     "estimate --method kantz": {
@@ -328,11 +331,12 @@ KEYS = {
     },
     "phase-diagram": {
         "": {"target", "out", "vary", "n_points", "counts", "computed", "skipped", "workers", "scheduler", "wall_s",
-             "thresholds", "points"},
+             "thresholds", "points", "n_cells", "cell_counts", "cells"},
+        "cells[]": {"values", "phase", "phases", "seeds", "groups", "complete", "lambda1", "lambda1_stderr", "speed"},
         "thresholds": {"homogeneous", "shape", "position_cells", "static_cells", "occupied", "empty",
                        "transient_fraction", "min_domain_cells", "lyapunov_sigmas"},
         "points[]": {"group", "values", "status", "wall_s", "phase", "rule", "reason", "notes", "features", "lambda1",
-                     "lambda1_stderr", "speed", "collapse", "computed"},
+                     "lambda1_stderr", "speed", "collapse", "computed", "seed"},
         "points[].features": {"n_frames", "duration", "dx", "contrast_start", "contrast_end", "growing",
                               "shape_residual", "shape_residual_end", "speed", "displacement_cells",
                               "position_rms_cells", "max_step_cells", "step_limit_cells", "undersampled", "symmetry",

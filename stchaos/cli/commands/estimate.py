@@ -198,8 +198,8 @@ def print_estimate(d: dict) -> None:
         print(f"theiler window {p['theiler']} ({p['theiler_choice']}), horizon {p['horizon']}")
         print(f"fit region: steps {a} to {b} ({p['fit_region_choice']}), r^2 {d['fit_r2']:.4f}")
         print(f"largest exponent: {d['max_exponent']:.6g} +- {d['uncertainty']:.2g} ({d['units']}; statistical "
-              f"{d['uncertainty_statistical']:.2g}, systematic {d['uncertainty_systematic']:.2g} from the fit region "
-              "and the embedding)")
+              f"{d['uncertainty_statistical']:.2g}, systematic {d['uncertainty_systematic']:.2g} from the fit region, "
+              "the embedding and the neighbourhood)")
 
 
 def print_warnings(warnings) -> None:

@@ -1,0 +1,66 @@
+"""Rosenstein's estimate and the distance of its neighbours: the systematic part that states a noise floor.
+
+The logistic map at r = 4 has the exact largest exponent ln 2. Its clean
+series separates at ln 2 from neighbours at any small distance; with
+observational noise the nearest neighbours sit on the noise floor and the
+slope falls short, while farther neighbours start above it.
+"""
+
+import numpy as np
+import pytest
+
+from analysis.rosenstein import distance_ranks, min_length, rosenstein
+from analysis.validation import DataError
+
+LN2 = float(np.log(2.0))
+
+
+def logistic(n=4000, noise_level=0.0, seed=1):
+    rng = np.random.default_rng(seed)
+    x = np.empty(n + 100)
+    x[0] = rng.uniform(0.1, 0.9)
+    for i in range(1, x.size):
+        x[i] = 4.0 * x[i - 1] * (1.0 - x[i - 1])
+    return x[100:] + noise_level * rng.standard_normal(n)
+
+
+def test_distance_ranks_pick_the_first_rank_at_each_factor():
+    # median distances 1, 1.5, 2.5, 3, 4.5 per rank: 2x at rank 3 (2.5), 4x at rank 5 (4.5)
+    d = np.tile([1.0, 1.5, 2.5, 3.0, 4.5], (7, 1))
+    assert distance_ranks(d) == [(3, 2.5), (5, 4.5)]
+    # never reached: the farthest rank, once
+    assert distance_ranks(np.tile([1.0, 1.2, 1.3], (3, 1))) == [(3, 1.3)]
+    # rows with missing neighbours (inf) are left out; a zero nearest distance gives no alternatives
+    d = np.vstack([np.tile([1.0, 2.0, 4.0], (5, 1)), [1.0, np.inf, np.inf]])
+    assert distance_ranks(d) == [(2, 2.0), (3, 4.0)]
+    assert distance_ranks(np.zeros((4, 3))) == []
+
+
+def test_min_length_counts_the_neighbour_rank():
+    n = min_length(1, 1, 4, 10, neighbour_rank=3)
+    assert n == min_length(1, 1, 4, 10) + 2
+    x = logistic(200)
+    rosenstein(x[:n], dim=1, delay=1, theiler=4, horizon=10, fit_region=(0, 6), neighbour_rank=3, systematic=False)
+    with pytest.raises(DataError, match="neighbour_rank=3"):
+        rosenstein(x[: n - 1], dim=1, delay=1, theiler=4, horizon=10, fit_region=(0, 6), neighbour_rank=3,
+                   systematic=False)
+
+
+def test_clean_series_does_not_depend_on_the_neighbours_distance():
+    res = rosenstein(logistic())
+    part = res.systematic["neighbour_distance"]
+    assert res.parameters["neighbour_rank"] == 1 and len(part["alternatives"]) == 2
+    assert all(a["distance_factor"] >= 2 for a in part["alternatives"])
+    assert all(abs(a["exponent"] - LN2) < 0.01 for a in part["alternatives"])
+    assert part["rms_deviation"] < 0.005 and not any("noise floor" in w for w in res.warnings)
+    assert abs(res.exponent - LN2) <= 2 * res.uncertainty
+
+
+def test_noise_floor_shows_as_growth_with_the_neighbours_distance():
+    res = rosenstein(logistic(noise_level=1e-3))
+    farther = [a["exponent"] for a in res.systematic["neighbour_distance"]["alternatives"]]
+    # the nearest neighbours' estimate is biased low beyond its statistical error; farther ones less so
+    assert LN2 - res.exponent > 4 * res.uncertainty_statistical
+    assert res.exponent < farther[0] < farther[-1] < LN2
+    assert abs(res.exponent - LN2) <= 2 * res.uncertainty
+    assert any("noise floor" in w for w in res.warnings)
