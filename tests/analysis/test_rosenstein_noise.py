@@ -12,16 +12,9 @@ import pytest
 from analysis.rosenstein import distance_ranks, min_length, rosenstein
 from analysis.validation import DataError
 
+from known_series import logistic
+
 LN2 = float(np.log(2.0))
-
-
-def logistic(n=4000, noise_level=0.0, seed=1):
-    rng = np.random.default_rng(seed)
-    x = np.empty(n + 100)
-    x[0] = rng.uniform(0.1, 0.9)
-    for i in range(1, x.size):
-        x[i] = 4.0 * x[i - 1] * (1.0 - x[i - 1])
-    return x[100:] + noise_level * rng.standard_normal(n)
 
 
 def test_distance_ranks_pick_the_first_rank_at_each_factor():
