@@ -79,10 +79,45 @@ at phi = 0.99, so there the data look a little more predictable than
 their surrogates. Measured after the change (Rosenstein's default
 estimate, 39 surrogates, 20 seeds): the null rejected in 3 of 20 AR(1)
 series with phi = 0.95 (4 before) and 0 of 20 with phi = 0.99 (2 before). End matching helps only
-as far as the ends continue each other. A statistic computed on the
-periodic continuation of the data and surrogates alike, or surrogates that
-are typical realisations of a fitted linear model (a different null), would
-address it; neither is done.
+as far as the ends continue each other. Surrogates that are typical
+realisations of a fitted linear model (a different null: the model's
+spectrum, not the data's periodogram) would address it too; not done.
+
+**The statistic on the periodic continuation** (``periodic=True``, an
+option; default off): the data and every surrogate are read as one period
+of their periodic continuation, sample indices modulo ``n``, so that there
+are ``n`` delay vectors, each with its target, and the Theiler window is
+circular (:func:`prediction_error`). Why it should remove the second cause:
+the second-order quantities a delay-vector statistic is built from are the
+products ``x_i x_{i+k}`` over the pairs it sees. On the stretch those are
+the pairs with ``i + k < n``, whose sum (the linear autocovariance) differs
+between the data and a surrogate by exactly the wrapped pairs. On the
+periodic continuation every ``i`` has its partner ``(i + k) mod n``, and
+the sum over all of them is the circular autocovariance, the inverse
+Fourier transform of the periodogram: the same for the data and an exact
+Fourier surrogate by construction, and for IAAFT to its
+``max_spectrum_mismatch``. What stays different is only where the
+correlation sits: in the data the wrapped pairs are uncorrelated and the
+deficit is at one place, the seam; a surrogate is circularly stationary.
+The cost is that seam, one jump of the data from its last sample to its
+first (end matching, done first, makes it as small as the series allows):
+the ``dim x delay`` references whose vectors or targets reach over
+it (4 % of 5000 samples at phi = 0.95) are predicted from a state the
+series never visits, and the Theiler window has to be taken circularly,
+or a reference near the end would find its own continuation at the start.
+Measured (``benchmarks/bench_coverage.py --surrogate-bias ar1 --seeds 20
+--periodic``: both statistics on the same data, surrogates and
+embeddings): AR(1), phi = 0.95: z = -0.40 +- 0.24 plain, -0.27 +- 0.23
+periodic (paired change +0.13 +- 0.12), rejections 3 and 1 of 20;
+phi = 0.99: -0.28 +- 0.24 and -0.14 +- 0.24 (+0.14 +- 0.13), rejections
+0 and 2; over the 40: -0.34 +- 0.17 and -0.21 +- 0.16 (+0.13 +- 0.09), 3 of
+40 rejections either way; iid noise: +0.23 +- 0.23 and +0.11 +- 0.23,
+rejections 0 and 1 of 20. The power stayed (``--chaos-test
+--periodic --methods rosenstein --seeds 10 --systems logistic,henon,lorenz_x``:
+the null rejected in 30 of 30, the same tally of verdicts as without it). The change
+goes the predicted way but is within 1.5 standard errors of none, the
+periodic statistic is not shown unbiased, and the rejections did not drop:
+kept as an option, the default unchanged (docs/estimators.md).
 
 References
 ----------
@@ -108,6 +143,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from analysis.embedding import choose_delay, choose_dimension, delay_vectors, mean_period
 from analysis.neighbours import theiler_neighbours
@@ -207,7 +243,7 @@ class ChaosTest:
 
 
 def prediction_error(x, dim: int, delay: int, horizon: int, *, neighbours: int = NEIGHBOURS, theiler: int = 0,
-                     references=None) -> float:
+                     references=None, periodic: bool = False) -> float:
     """Normalised error of the local-constant predictor ``horizon`` samples ahead.
 
     Each reference delay vector ``X_i`` is predicted by the mean of the
@@ -217,6 +253,15 @@ def prediction_error(x, dim: int, delay: int, horizon: int, *, neighbours: int =
     prediction error, each channel in units of its standard deviation
     (1 means no better than the mean).
 
+    With ``periodic=True`` the series is read as one period of its periodic
+    continuation: sample indices are taken modulo ``n``, so there are ``n``
+    delay vectors, every one with a future (the vectors and targets near
+    the end reach over the seam into the start), and the Theiler window is
+    circular (``min(|i - j|, n - |i - j|) <= theiler`` is left out). It is
+    the plain error of the series written out over ``n + dim x delay``
+    samples of its continuation, all ``n`` vectors candidates, but for that
+    window (module docstring, "The statistic on the periodic continuation").
+
     Parameters
     ----------
     x : array_like, shape (n,) or (n, c)
@@ -225,6 +270,8 @@ def prediction_error(x, dim: int, delay: int, horizon: int, *, neighbours: int =
     references : ndarray of int, optional
         Vector indices predicted (default: at most :data:`MAX_REFERENCES`,
         evenly spread).
+    periodic : bool
+        Compute it on the periodic continuation of ``x`` (indices modulo ``n``).
 
     Returns
     -------
@@ -235,8 +282,10 @@ def prediction_error(x, dim: int, delay: int, horizon: int, *, neighbours: int =
     .. [1] H. Kantz, T. Schreiber, "Nonlinear Time Series Analysis" (2004), Sect. 4.2.
     """
     z, _ = standardised(as_multivariate(x))
-    X = delay_vectors(z, dim, delay)
     span = (dim - 1) * delay
+    if periodic:
+        return _periodic_prediction_error(z, dim, delay, horizon, neighbours, theiler, references)
+    X = delay_vectors(z, dim, delay)
     n_cand = X.shape[0] - horizon
     if n_cand < neighbours + 2 * theiler + 2:
         raise DataError(f"a prediction {horizon} samples ahead with dim={dim}, delay={delay} and theiler={theiler} "
@@ -246,6 +295,29 @@ def prediction_error(x, dim: int, delay: int, horizon: int, *, neighbours: int =
     ok = np.all(j >= 0, axis=1)
     pred = z[j[ok] + span + horizon].mean(axis=1)  # (refs, c)
     err = z[refs[ok] + span + horizon] - pred
+    return float(np.sqrt(np.mean(err * err)))
+
+
+def _periodic_prediction_error(z, dim, delay, horizon, neighbours, theiler, references) -> float:
+    """:func:`prediction_error` on the periodic continuation of the standardised ``z`` (indices modulo n)."""
+    n = z.shape[0]
+    span = (dim - 1) * delay
+    w = check_int(theiler, "theiler", 0)
+    if n < neighbours + 2 * w + 2 or span + horizon >= n:
+        raise DataError(f"a periodic prediction {horizon} samples ahead with dim={dim}, delay={delay} and "
+                        f"theiler={w} needs a longer series than {n} samples")
+    ext = z[np.arange(n + span + horizon) % n]
+    X = delay_vectors(ext[:n + span], dim, delay)  # n vectors, row i starts at sample i
+    refs = default_references(n) if references is None else np.asarray(references, dtype=np.intp)
+    k = min(n, neighbours + 2 * w + 1)  # the window holds 2 w + 1 vectors: this many always leave enough
+    _, j = cKDTree(X).query(X[refs], k=k)
+    j = j.reshape(refs.size, k)
+    gap = np.abs(j - refs[:, None])
+    ok = np.minimum(gap, n - gap) > w
+    order = np.argsort(~ok, axis=1, kind="stable")[:, :neighbours]  # the nearest outside the window, in order
+    j = np.take_along_axis(j, order, axis=1)
+    pred = ext[j + span + horizon].mean(axis=1)
+    err = ext[refs + span + horizon] - pred
     return float(np.sqrt(np.mean(err * err)))
 
 
@@ -312,7 +384,7 @@ def chaos_test(x, exponent: float | None = None, uncertainty: float | None = Non
                delay: int | None = None, estimate_error: str | None = None, n_surrogates: int = N_SURROGATES,
                rng: np.random.Generator | None = None, seed: int | None = None, alpha: float = ALPHA,
                neighbours: int = NEIGHBOURS, groups=None, delay_method: str = "autocorrelation",
-               dim_method: str = "fnn") -> ChaosTest:
+               dim_method: str = "fnn", periodic: bool = False) -> ChaosTest:
     """Test a series against linear-noise surrogates and combine the result with its exponent's interval.
 
     Parameters
@@ -347,6 +419,12 @@ def chaos_test(x, exponent: float | None = None, uncertainty: float | None = Non
         errors. Default: all channels, one group. The surrogates are made
         of all channels together, so that the cross-spectra between groups
         are kept too.
+    periodic : bool
+        Compute the statistic on the periodic continuation of the tested
+        series and of every surrogate alike (:func:`prediction_error`;
+        module docstring, "The statistic on the periodic continuation");
+        the statistic's ``name`` says so. Off by default: measured, it did
+        not remove the bias it addresses beyond the standard error.
 
     Returns
     -------
@@ -378,7 +456,8 @@ def chaos_test(x, exponent: float | None = None, uncertainty: float | None = Non
         arr[:MAX_TEST_SAMPLES], 1, None, delay_method=delay_method)[1]
     start, stop = end_matched(arr[:MAX_TEST_SAMPLES], lag=lag)
     sub = arr[start:stop]
-    name = "local-constant prediction error" + ("" if groups is None else f" (mean of {len(groups)} groups)")
+    name = ("local-constant prediction error" + (" on the periodic continuation" if periodic else "")
+            + ("" if groups is None else f" (mean of {len(groups)} groups)"))
     groups = [np.arange(sub.shape[1])] if groups is None else [np.asarray(g, dtype=np.intp) for g in groups]
     choose = {"dim": dim, "delay": delay} if multi else given  # several channels: no automatic choice
 
@@ -386,14 +465,14 @@ def chaos_test(x, exponent: float | None = None, uncertainty: float | None = Non
         """The data-adaptive choices, made on ``y`` itself (the same rule for the data and every surrogate)."""
         d, tau, how = fallback_embedding(y, **choose)
         w = theiler_window(y)
-        n_cand = y.shape[0] - (d - 1) * tau - tau  # horizon = delay
+        n_cand = y.shape[0] if periodic else y.shape[0] - (d - 1) * tau - tau  # horizon = delay
         refs = default_references(n_cand) if n_cand > 0 else np.zeros(0, dtype=np.intp)
-        fits = refs.size >= MIN_REFERENCES and n_cand >= neighbours + 2 * w + 2
+        fits = refs.size >= MIN_REFERENCES and n_cand >= neighbours + 2 * w + 2 and d * tau < y.shape[0]
         return d, tau, w, refs, how, fits
 
     def statistic(y, d, tau, w, refs):
-        return float(np.mean([prediction_error(y[:, g], d, tau, tau, neighbours=neighbours, theiler=w, references=refs)
-                              for g in groups]))
+        return float(np.mean([prediction_error(y[:, g], d, tau, tau, neighbours=neighbours, theiler=w, references=refs,
+                                               periodic=periodic) for g in groups]))
 
     auto_dim, auto_delay, theiler, refs, how, fits = setup(sub)
     horizon = auto_delay
@@ -465,7 +544,8 @@ METHODS = ("rosenstein", "kantz", "spectrum")
 
 
 def estimate_with_test(x, method: str = "rosenstein", *, n_surrogates: int = N_SURROGATES, seed: int | None = None,
-                       rng: np.random.Generator | None = None, alpha: float = ALPHA, **options) -> TestedEstimate:
+                       rng: np.random.Generator | None = None, alpha: float = ALPHA, periodic: bool = False,
+                       **options) -> TestedEstimate:
     """The default estimate of a series and its chaos test, as ``stchaos estimate`` runs them.
 
     Parameters
@@ -474,7 +554,7 @@ def estimate_with_test(x, method: str = "rosenstein", *, n_surrogates: int = N_S
     method : {"rosenstein", "kantz", "spectrum"}
         :func:`analysis.rosenstein.rosenstein`, :func:`analysis.kantz.kantz`,
         or :func:`analysis.local_linear_spectrum.lyapunov_spectrum_from_data`.
-    n_surrogates, seed, rng, alpha :
+    n_surrogates, seed, rng, alpha, periodic :
         As :func:`chaos_test`.
     **options
         Passed to the estimator (``dt``, ``dim``, ``delay``, ...).
@@ -516,5 +596,5 @@ def estimate_with_test(x, method: str = "rosenstein", *, n_surrogates: int = N_S
     default_delay = "earliest" if method == "spectrum" else "autocorrelation"
     rules = dict(delay_method=options.get("delay_method") or default_delay, dim_method=options.get("dim_method", "fnn"))
     test = chaos_test(x, exponent, unc, dim=options.get("dim"), delay=options.get("delay"), estimate_error=error,
-                      n_surrogates=n_surrogates, rng=rng, seed=seed, alpha=alpha, **rules)
+                      n_surrogates=n_surrogates, rng=rng, seed=seed, alpha=alpha, periodic=periodic, **rules)
     return TestedEstimate(method=method, result=res, error=error, chaos_test=test)

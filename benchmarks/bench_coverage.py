@@ -45,7 +45,11 @@ exponent.
 instead where the chaos test's statistic on the data falls among its
 IAAFT and exact Fourier surrogates (:func:`surrogate_bias`; the embedding
 chosen on each surrogate as the test does, or with ``--data-embedding``
-the data's for all, as the test did before).
+the data's for all, as the test did before). With ``--periodic`` it also
+computes the statistic on the periodic continuation of data and surrogates
+(``chaos_test(periodic=True)``) on the same surrogates, so the two are
+paired; with ``--chaos-test`` or on the not-chaotic systems, ``--periodic``
+runs the chaos test that way.
 
 Run (the full study, about an hour on 2 cores with every method):
 
@@ -207,13 +211,13 @@ def wilson(k: int, n: int, z: float = 1.96) -> list[float]:
     return [centre - half, centre + half]
 
 
-def one(system: str, method: str, seed: int, truth: float, chaos: bool) -> dict:
+def one(system: str, method: str, seed: int, truth: float, chaos: bool, periodic: bool = False) -> dict:
     make = SYSTEMS[system][0]
     x, dt = make(seed)
     t0 = time.perf_counter()
     try:
         if chaos:
-            tested = estimate_with_test(x, method, dt=dt, seed=seed)
+            tested = estimate_with_test(x, method, dt=dt, seed=seed, periodic=periodic)
             res, verdict = tested.result, tested.verdict
         else:
             res, verdict = _estimator(method)(x, dt=dt), None
@@ -268,12 +272,12 @@ def summary(runs: list[dict]) -> dict:
     return out
 
 
-def null_study(name: str, method: str, seeds: int) -> dict:
+def null_study(name: str, method: str, seeds: int, periodic: bool = False) -> dict:
     verdicts, rejected, wall, pvalues, npos = [], 0, 0.0, [], []
     for seed in range(seeds):
         x, dt = null_series(NULL_SYSTEMS[name], seed)
         t0 = time.perf_counter()
-        tested = estimate_with_test(x, method, dt=dt, seed=seed)
+        tested = estimate_with_test(x, method, dt=dt, seed=seed, periodic=periodic)
         wall += time.perf_counter() - t0
         verdicts.append(tested.verdict)
         p = tested.chaos_test.p_value
@@ -288,7 +292,7 @@ def null_study(name: str, method: str, seeds: int) -> dict:
 
 
 def surrogate_bias(kind: str, seeds: int, n_surrogates: int = 39, circular: bool = False,
-                   data_embedding: bool = False) -> dict:
+                   data_embedding: bool = False, periodic: bool = False) -> dict:
     """Where the data's test statistic falls among its surrogates', for a linear series (the test's null).
 
     Per seed: the statistic of :func:`analysis.chaos_test.chaos_test` on the
@@ -303,6 +307,11 @@ def surrogate_bias(kind: str, seeds: int, n_surrogates: int = 39, circular: bool
     before that change). ``circular=True`` replaces the AR(1) series by a
     circular Gaussian process with the same spectrum (coefficients drawn in
     the frequency domain), for which the Fourier surrogates are exact.
+    ``periodic=True`` also computes the statistic on the periodic
+    continuation (``prediction_error(periodic=True)``) of the data and of
+    the same surrogates, in the same embeddings (``*_periodic`` keys). The
+    ``p_*`` keys are the test's rank p-values against the IAAFT surrogates
+    (the same surrogates as ``chaos_test(seed=seed)`` makes).
     """
     from scipy import fft
 
@@ -313,11 +322,17 @@ def surrogate_bias(kind: str, seeds: int, n_surrogates: int = 39, circular: bool
         dim, delay, _ = ct.fallback_embedding(y)
         return dim, delay, ct.theiler_window(y)
 
-    def stat(y, dim, delay, theiler):
+    def plain(y, dim, delay, theiler):
         refs = ct.default_references(y.size - dim * delay)
         return ct.prediction_error(y, dim, delay, delay, neighbours=ct.NEIGHBOURS, theiler=theiler, references=refs)
 
-    z_ia, z_ft, dims = [], [], []
+    def circ(y, dim, delay, theiler):
+        return ct.prediction_error(y, dim, delay, delay, neighbours=ct.NEIGHBOURS, theiler=theiler, periodic=True)
+
+    def stat(y, dim, delay, theiler):  # (plain, periodic) or (plain,)
+        return tuple(f(y, dim, delay, theiler) for f in ((plain, circ) if periodic else (plain,)))
+
+    z_ia, z_ft, dims, p_ia = [], [], [], []
     for seed in range(seeds):
         x, _ = null_series(kind, seed)
         rng = np.random.default_rng(seed)
@@ -332,23 +347,34 @@ def surrogate_bias(kind: str, seeds: int, n_surrogates: int = 39, circular: bool
         mine = setup(sub)
         d = stat(sub, *mine)
         each = (lambda y: stat(y, *mine)) if data_embedding else (lambda y: stat(y, *setup(y)))  # noqa: E731
-        v_ia = np.array([each(y) for y in iaaft(sub, n_surrogates, rng).values])
+        v_ia = np.array([each(y) for y in iaaft(sub, n_surrogates, rng).values])  # (surrogates, variants)
         spec = fft.rfft(sub - sub.mean())
         ph = rng.uniform(0, 2 * np.pi, (n_surrogates, spec.size))
         ph[:, 0] = 0.0
         if sub.size % 2 == 0:
             ph[:, -1] = 0.0
         v_ft = np.array([each(y) for y in fft.irfft(spec * np.exp(1j * ph), n=sub.size)])
-        z_ia.append((d - v_ia.mean()) / v_ia.std())
-        z_ft.append((d - v_ft.mean()) / v_ft.std())
+        d = np.array(d)
+        z_ia.append((d - v_ia.mean(axis=0)) / v_ia.std(axis=0))
+        z_ft.append((d - v_ft.mean(axis=0)) / v_ft.std(axis=0))
+        p_ia.append((1 + np.sum(v_ia <= d, axis=0)) / (n_surrogates + 1))
         dims.append(mine[0])
-        print(f"# {kind} seed {seed}: dim {mine[0]}, z vs IAAFT {z_ia[-1]:+.2f}, vs Fourier {z_ft[-1]:+.2f}",
-              flush=True)
-    se = lambda z: float(np.std(z, ddof=1) / math.sqrt(len(z)))  # noqa: E731
-    return {"series": kind, "circular": circular, "data_embedding": data_embedding, "n_seeds": seeds,
-            "n_surrogates": n_surrogates, "mean_z_iaaft": float(np.mean(z_ia)), "mean_z_iaaft_se": se(z_ia),
-            "mean_z_fourier": float(np.mean(z_ft)), "mean_z_fourier_se": se(z_ft), "z_iaaft": z_ia, "z_fourier": z_ft,
-            "data_dims": dims}
+        print(f"# {kind} seed {seed}: dim {mine[0]}, z vs IAAFT {z_ia[-1][0]:+.2f}, vs Fourier {z_ft[-1][0]:+.2f}, "
+              f"p {p_ia[-1][0]:.3f}" + (f"; periodic: z {z_ia[-1][1]:+.2f}, {z_ft[-1][1]:+.2f}, p {p_ia[-1][1]:.3f}"
+                                        if periodic else ""), flush=True)
+    se = lambda z: float(np.std(z, ddof=1) / math.sqrt(len(z))) if len(z) > 1 else None  # noqa: E731
+    out = {"series": kind, "circular": circular, "data_embedding": data_embedding, "n_seeds": seeds,
+           "n_surrogates": n_surrogates, "data_dims": dims}
+    for col, tail in enumerate(("", "_periodic")[:2 if periodic else 1]):
+        zi, zf, pi = ([float(v[col]) for v in a] for a in (z_ia, z_ft, p_ia))
+        out.update({f"mean_z_iaaft{tail}": float(np.mean(zi)), f"mean_z_iaaft{tail}_se": se(zi),
+                    f"mean_z_fourier{tail}": float(np.mean(zf)), f"mean_z_fourier{tail}_se": se(zf),
+                    f"rejected{tail}": sum(p <= 0.05 for p in pi), f"z_iaaft{tail}": zi, f"z_fourier{tail}": zf,
+                    f"p_iaaft{tail}": pi})
+    if periodic:
+        diff = [a[1] - a[0] for a in z_ia]
+        out.update(mean_z_iaaft_change=float(np.mean(diff)), mean_z_iaaft_change_se=se(diff))
+    return out
 
 
 def main(argv=None):
@@ -364,10 +390,12 @@ def main(argv=None):
     ap.add_argument("--circular", action="store_true", help="with --surrogate-bias: a circular Gaussian process")
     ap.add_argument("--data-embedding", action="store_true",
                     help="with --surrogate-bias: the data's embedding for every surrogate (the test before the change)")
+    ap.add_argument("--periodic", action="store_true",
+                    help="the chaos test's statistic on the periodic continuation (with --surrogate-bias: both, paired)")
     args = ap.parse_args(argv)
     if args.surrogate_bias:
         report = surrogate_bias(args.surrogate_bias, args.seeds, circular=args.circular,
-                                data_embedding=args.data_embedding)
+                                data_embedding=args.data_embedding, periodic=args.periodic)
         text = json.dumps(report, allow_nan=False)
         if args.out:
             with open(args.out, "w") as f:
@@ -382,11 +410,11 @@ def main(argv=None):
     for m in methods:
         if m not in METHODS:
             ap.error(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
-    report = {"n_samples": N, "interval": "exponent +- 2 uncertainty", "systems": {}}
+    report = {"n_samples": N, "periodic": args.periodic, "interval": "exponent +- 2 uncertainty", "systems": {}}
     for name in [s for s in systems if s in NULL_SYSTEMS]:
         report["systems"][name] = {"truth": None, "methods": {}}
         for m in methods:
-            r = null_study(name, m, args.seeds)
+            r = null_study(name, m, args.seeds, args.periodic)
             report["systems"][name]["methods"][m] = r
             print(f"# {name:15s} {m:10s} not chaotic: called chaotic {r['called_chaotic']}/{args.seeds}, null rejected "
                   f"{r['rejected_null']}/{args.seeds}, verdicts {r['verdicts']}, {r['wall_s']:.0f} s", flush=True)
@@ -399,7 +427,7 @@ def main(argv=None):
                   flush=True)
         entry = {"truth": truth, "truth_source": SYSTEMS[name][2], "methods": {}}
         for m in methods:
-            runs = [one(name, m, seed, truth, args.chaos_test) for seed in range(args.seeds)]
+            runs = [one(name, m, seed, truth, args.chaos_test, args.periodic) for seed in range(args.seeds)]
             entry["methods"][m] = {**summary(runs), "runs": runs}
             s = entry["methods"][m]
             cov = "n/a" if s["coverage"] is None else f"{s['coverage']:.2f}"

@@ -182,6 +182,40 @@ def test_prediction_error_of_a_map_and_of_noise():
     assert prediction_error(noise(2000), 2, 1, 1) > 0.9
 
 
+def test_periodic_prediction_error_is_the_plain_one_on_the_continued_series():
+    # the continuation written out: n + span + horizon samples give the plain predictor the same n vectors and
+    # targets; away from the ends the circular Theiler window is the plain one. The error is in units of each
+    # series' standard deviation, so compare errors in the data's units.
+    x, (dim, delay, w) = ar1(600, 0.9), (3, 4, 10)
+    span_h = (dim - 1) * delay + delay
+    ext = x[np.arange(x.size + span_h) % x.size]
+    refs = np.arange(w + span_h, x.size - w - span_h, 3)
+    periodic = prediction_error(x, dim, delay, delay, theiler=w, references=refs, periodic=True) * x.std()
+    plain = prediction_error(ext, dim, delay, delay, theiler=w, references=refs) * ext.std()
+    assert periodic == pytest.approx(plain, rel=1e-12)
+
+
+def test_periodic_prediction_error_sees_the_seam():
+    t = 0.05 * np.arange(2000)
+    whole = np.sin(2 * np.pi * t / 10.0)  # exactly 10 periods: no seam
+    cut = np.sin(2 * np.pi * t / 10.0 * 1.025)  # 10.25 periods: a kink where the end meets the start
+    seam = np.arange(1940, 2000)  # references whose vectors or targets reach over the seam
+    for x, worse in ((whole, False), (cut, True)):
+        p = prediction_error(x, 3, 10, 10, theiler=5, references=seam, periodic=True)
+        assert (p > 0.05) == worse, p
+    # with all references the seam's share is small, and the plain error on the exactly periodic sine agrees
+    p, q = (prediction_error(whole, 3, 10, 10, theiler=5, periodic=b) for b in (True, False))
+    assert p < 0.01 and q < 0.01
+
+
+def test_the_chaos_test_on_the_periodic_continuation():
+    x = logistic(1000)
+    t = chaos_test(x, LN2, 0.01, n_surrogates=19, seed=0, periodic=True)
+    assert t.verdict == "chaotic" and t.p_value == pytest.approx(0.05)
+    assert "periodic continuation" in t.statistic["name"]
+    assert t.statistic["n_references"] == t.surrogates["end_matched"][1] - t.surrogates["end_matched"][0]
+
+
 def test_bad_parameters():
     with pytest.raises(DataError, match="n_surrogates"):
         chaos_test(logistic(500), n_surrogates=0)
