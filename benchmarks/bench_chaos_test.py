@@ -1,7 +1,8 @@
 """Benchmark: the time the chaos test adds to ``stchaos estimate``, at 10^4 and 10^5 samples.
 
-For Lorenz-63 x (dt = 0.01, stchaos's RK4, after a transient of t = 100)
-and Hénon x, at each length: the default Rosenstein estimate (with its
+For Lorenz-63 x (dt = 0.01, stchaos's RK4, after a transient of t = 100),
+Hénon x and white noise (the dearest case: the dimension search on each
+surrogate runs through every dimension), at each length: the default Rosenstein estimate (with its
 neighbouring embeddings for the systematic uncertainty), then the chaos test
 as ``stchaos estimate`` runs it (the embedding chosen on the tested series
 and again on each surrogate) with the default 39 IAAFT surrogates (of at
@@ -24,6 +25,7 @@ import numpy as np
 from analysis import chaos_test as ct
 from analysis.rosenstein import rosenstein
 from analysis.surrogates import iaaft
+from analysis.validation import EstimatorFailure
 from solvers.schemes import make_stepper
 from stchaos.models.systems import get_system
 
@@ -49,13 +51,21 @@ def henon_x(n):
     return out[100:], None
 
 
+def white_noise(n, seed=0):
+    return np.random.default_rng(seed).standard_normal(n), None
+
+
 def measure(x, dt) -> dict:
     t0 = time.perf_counter()
-    res = rosenstein(x, dt=dt)
+    try:
+        res, error = rosenstein(x, dt=dt), None
+    except EstimatorFailure as err:  # white noise: no embedding dimension; the test still runs, as in the CLI
+        res, error = None, str(err)
     t_est = time.perf_counter() - t0
     t0 = time.perf_counter()
     # as `stchaos estimate` runs it: the embedding chosen on the tested series and again on each surrogate
-    test = ct.chaos_test(x, res.exponent, res.uncertainty, seed=0)
+    test = ct.chaos_test(x, None if res is None else res.exponent, None if res is None else res.uncertainty,
+                         estimate_error=error, seed=0)
     t_test = time.perf_counter() - t0
     # the parts of the test, again, separately (on the samples the test uses)
     a, b = test.surrogates["end_matched"]
@@ -72,8 +82,8 @@ def measure(x, dt) -> dict:
     return {"n": int(x.size), "estimate_s": t_est, "chaos_test_s": t_test, "surrogates_s": t_surr,
             "embedding_choice_per_surrogate_s": t_choice,
             "statistic_per_series_s": t_stat, "iaaft_iterations_max": int(surr.iterations.max()),
-            "verdict": test.verdict, "p_value": test.p_value, "exponent": res.exponent,
-            "uncertainty": res.uncertainty, "dim": res.embedding.dim, "delay": res.embedding.delay,
+            "verdict": test.verdict, "p_value": test.p_value, "exponent": None if res is None else res.exponent,
+            "uncertainty": None if res is None else res.uncertainty, "dim": s["dim"], "delay": s["delay"],
             "theiler": s["theiler"]}
 
 
@@ -83,7 +93,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     out = {"n_surrogates": ct.N_SURROGATES, "max_references": ct.MAX_REFERENCES, "runs": []}
     for n in (int(v) for v in args.lengths.split(",")):
-        for name, make in (("lorenz63 x", lorenz_x), ("henon x", henon_x)):
+        for name, make in (("lorenz63 x", lorenz_x), ("henon x", henon_x), ("white noise", white_noise)):
             x, dt = make(n)
             r = {"series": name, **measure(x, dt)}
             out["runs"].append(r)
