@@ -293,9 +293,7 @@ def prediction_error(x, dim: int, delay: int, horizon: int, *, neighbours: int =
     refs = default_references(n_cand) if references is None else np.asarray(references, dtype=np.intp)
     _, j = theiler_neighbours(X, neighbours, theiler, queries=refs, n_candidates=n_cand)
     ok = np.all(j >= 0, axis=1)
-    pred = z[j[ok] + span + horizon].mean(axis=1)  # (refs, c)
-    err = z[refs[ok] + span + horizon] - pred
-    return float(np.sqrt(np.mean(err * err)))
+    return _rms_error(z, refs[ok], j[ok], span + horizon)
 
 
 def _periodic_prediction_error(z, dim, delay, horizon, neighbours, theiler, references) -> float:
@@ -315,9 +313,12 @@ def _periodic_prediction_error(z, dim, delay, horizon, neighbours, theiler, refe
     gap = np.abs(j - refs[:, None])
     ok = np.minimum(gap, n - gap) > w
     order = np.argsort(~ok, axis=1, kind="stable")[:, :neighbours]  # the nearest outside the window, in order
-    j = np.take_along_axis(j, order, axis=1)
-    pred = ext[j + span + horizon].mean(axis=1)
-    err = ext[refs + span + horizon] - pred
+    return _rms_error(ext, refs, np.take_along_axis(j, order, axis=1), span + horizon)
+
+
+def _rms_error(z, refs, j, ahead: int) -> float:
+    """RMS error of predicting ``z[refs + ahead]`` by the mean of ``z[j + ahead]`` over each row of neighbours."""
+    err = z[refs + ahead] - z[j + ahead].mean(axis=1)
     return float(np.sqrt(np.mean(err * err)))
 
 
