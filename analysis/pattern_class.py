@@ -553,7 +553,11 @@ def classify(features: PatternFeatures | None, *, failure: str | None = None, ly
         if chaotic:
             return Classification("chaotic", 4, f"{lyap_text}; {shape}", notes)
         if lyapunov["exponent"] > 0:
-            notes.append(f"lambda1 is positive but not beyond its error bar and the floor: {lyap_text}")
+            beyond = (lyapunov["exponent"] > th.lyapunov_sigmas * lyapunov["stderr"]
+                      and lyapunov["exponent"] > linear_growth_floor(lyapunov["t_align"], lyapunov["t_average"]))
+            why = ("beyond its error bar and the floor, but the error bar is not trustworthy" if beyond
+                   else "not beyond its error bar and the floor")
+            notes.append(f"lambda1 is positive, {why}: {lyap_text}")
     if f.n_static_domains >= 1 and f.moving_domains:
         return Classification("coexistence", 5, f"{f.n_static_domains} static domains; free domains cover "
                                                 f"{f.free_coverage:.2f} of the cells (>= {th.transient_fraction:g} "

@@ -128,6 +128,10 @@ def test_irregular_field_is_chaotic_only_with_an_exponent_beyond_its_error_bar_a
     assert c.phase == "irregular" and "not beyond its error bar" in c.notes[-1]
     below_floor = dict(lyap, exponent=0.012, stderr=0.001)  # beyond 2 errors, below ln(16)/150 = 0.0185
     assert classify(f, lyapunov=below_floor).phase == "irregular"
+    untrusted = dict(lyap, trustworthy=False, convergence_reasons=["too few independent samples"])
+    c = classify(f, lyapunov=untrusted)  # beyond the bar and the floor: the note names the distrust instead
+    assert c.phase == "irregular" and "beyond its error bar and the floor, but the error bar is not trustworthy" \
+        in c.notes[-1]
 
 
 def test_linear_growth_floor_is_the_exponent_of_a_linearly_growing_vector():
