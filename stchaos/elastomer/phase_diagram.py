@@ -25,8 +25,9 @@ A point's group holds the window as a ``stchaos simulate`` file would (``t``,
 exponent, numerics). A point that failed for another reason (a worker died)
 has ``status = "failed: ..."`` and the class ``failed``. With a varied
 ``seed`` the points that differ only in it make one cell of the diagram
-(:meth:`PhaseDiagram.cells`: one class when the seeds agree, else
-``multistable``); :func:`stored_diagram` reads a diagram in progress.
+(:meth:`PhaseDiagram.cells`, :mod:`stchaos.elastomer.phase_cells`: one
+class when the seeds agree, else ``multistable``); :func:`stored_diagram`
+reads a diagram in progress.
 
 References
 ----------
@@ -49,6 +50,9 @@ from analysis.pattern_class import THRESHOLDS, Thresholds, classify, needs_spect
 from solvers.schemes import IntegrationError
 
 from stchaos import storage
+# the cells of a diagram live in phase_cells; MULTISTABLE and combine_seeds are imported from here too
+from stchaos.elastomer.phase_cells import (FAILED, MULTISTABLE, PENDING, REPLICA, class_counts,  # noqa: F401
+                                           combine_cells, combine_seeds)
 from stchaos.errors import InputError
 from stchaos.models.numerics import whole_steps
 from stchaos.models.targets import Target, resolve_target
@@ -67,45 +71,6 @@ DEFAULTS = {"t_window": 20.0, "save_every": 0.05, "exponents": 1, "t_align": 10.
 
 #: simulated time when neither the user nor the scene gives a state transient
 DEFAULT_T_TOTAL = 200.0
-
-#: the class of a point that failed without a classification (worker died, ...)
-FAILED = "failed"
-
-#: the numerics option whose values repeat one cell of a diagram (``vary={"seed": [0, 1]}``):
-#: :meth:`PhaseDiagram.cells` combines them by :func:`combine_seeds`
-REPLICA = "seed"
-
-#: the class of a cell whose seeds reached different classes (each seed's class is kept beside it)
-MULTISTABLE = "multistable"
-
-#: the class of a grid point not (yet) in the file (:func:`stored_diagram`)
-PENDING = "pending"
-
-
-def combine_seeds(phases) -> str:
-    """The class of one cell of a diagram from the classes its seeds reached.
-
-    Every seed the same class: that class. Different classes: :data:`MULTISTABLE`
-    (the long-time state depends on the initial noise: several attractors, or
-    one state classified either side of a threshold; the caller keeps each
-    seed's class). Seeds that failed (:data:`FAILED`) or are not computed yet
-    (:data:`PENDING`) do not vote; with no other seed the cell is
-    :data:`FAILED` if one failed, else :data:`PENDING`.
-
-    Examples
-    --------
-    >>> combine_seeds(["travelling pulse", "travelling pulse"])
-    'travelling pulse'
-    >>> combine_seeds(["segregated", "coexistence"])
-    'multistable'
-    >>> combine_seeds(["pending", "wavetrain"])
-    'wavetrain'
-    """
-    phases = list(phases)
-    voting = {p for p in phases if p not in (FAILED, PENDING)}
-    if not voting:
-        return FAILED if FAILED in phases else PENDING
-    return voting.pop() if len(voting) == 1 else MULTISTABLE
 
 
 def resolve_phase_numerics(system, scene_num: dict, numerics: dict) -> dict:
@@ -383,10 +348,8 @@ class PhaseDiagram:
     wall_s: float = 0.0
 
     def counts(self) -> dict:
-        out = {}
-        for p in self.points:
-            out[p["phase"]] = out.get(p["phase"], 0) + 1
-        return out
+        """class -> number of points (:func:`~stchaos.elastomer.phase_cells.class_counts`)."""
+        return class_counts(self.points)
 
     def grid(self) -> np.ndarray:
         """The classes as an array of shape ``(len(values of name 1), len(values of name 2), ...)``."""
@@ -396,30 +359,12 @@ class PhaseDiagram:
     def cells(self) -> list:
         """The diagram's cells: the points that differ only in :data:`REPLICA` (the seed), combined.
 
-        One dict per combination of the other varied values, in grid order:
-        ``values`` (without the seed), ``phase`` (:func:`combine_seeds`),
-        ``phases``, ``seeds`` and ``groups`` (one entry per seed, in the order
-        of the grid), ``complete`` (every seed classified: none pending or
-        failed), and, for the picture, ``lambda1``, ``lambda1_stderr`` (of the
-        seed with the largest exponent) and ``speed`` (of the first seed with
-        one; the sign is the direction that seed's pulse or train chose).
-        Without a varied seed every point is its own cell.
+        :func:`stchaos.elastomer.phase_cells.combine_cells` of the points: one
+        dict per combination of the other varied values, in grid order, with
+        the class the seeds agree on or ``multistable``, each seed's class,
+        seed and group. Without a varied seed every point is its own cell.
         """
-        names = [k for k in self.vary if k != REPLICA]
-        groups: dict = {}
-        for p in self.points:
-            groups.setdefault(tuple(p["values"].get(k) for k in names), []).append(p)
-        out = []
-        for key, pts in groups.items():
-            phases = [p["phase"] for p in pts]
-            lead = max((p for p in pts if p.get("lambda1") is not None), key=lambda p: p["lambda1"], default=None)
-            speed = next((p["speed"] for p in pts if p.get("speed") is not None), None)
-            out.append({"values": dict(zip(names, key)), "phase": combine_seeds(phases), "phases": phases,
-                        "seeds": [p.get("seed") for p in pts], "groups": [p["group"] for p in pts],
-                        "complete": all(ph not in (FAILED, PENDING) for ph in phases),
-                        "lambda1": None if lead is None else lead["lambda1"],
-                        "lambda1_stderr": None if lead is None else lead["lambda1_stderr"], "speed": speed})
-        return out
+        return combine_cells(self.points, self.vary)
 
     def cell_diagram(self) -> PhaseDiagram:
         """The diagram of the :meth:`cells` (the seed no longer varied): what ``--plot`` draws."""
@@ -430,9 +375,7 @@ class PhaseDiagram:
     def to_dict(self) -> dict:
         """The JSON summary of ``stchaos phase-diagram --json``."""
         cells = self.cells()
-        cell_counts: dict = {}
-        for c in cells:
-            cell_counts[c["phase"]] = cell_counts.get(c["phase"], 0) + 1
+        cell_counts = class_counts(cells)
         return {"target": self.target, "out": self.out, "vary": self.vary, "n_points": len(self.points),
                 "counts": self.counts(), "computed": self.computed, "skipped": self.skipped,
                 "workers": self.workers, "scheduler": self.scheduler if self.scheduler is not None else
@@ -570,29 +513,40 @@ def phase_diagram(target, vary: dict, params: dict | None = None, scheduler=None
                         wall_s=time.perf_counter() - start)
 
 
-def stored_diagram(path, target, vary: dict) -> PhaseDiagram:
+def stored_diagram(path, target, vary: dict | None = None) -> PhaseDiagram:
     """The diagram of the grid ``vary`` as far as the file ``path`` holds it, without running anything.
 
-    For a campaign run in chunks: the points found in the file (by their
-    group names, :func:`stchaos.run.grid.point_name` of the values in
-    ``vary``; a file that does not exist yet holds none) come with their
-    stored class, every other point of the grid is :data:`PENDING`.
-    ``computed`` counts the points found.
+    For a campaign run in chunks: the points found in the file (those whose
+    stored values, ``point_json``, equal a grid point's exactly:
+    :func:`stchaos.run.grid.point_key`; a file that does not exist yet holds
+    none) come with their stored class, every other point of the grid is
+    :data:`PENDING`. ``computed`` counts the points found. Without ``vary``,
+    the grid the file records (that of the run that last added points).
+
+    Raises
+    ------
+    InputError
+        No ``vary`` and a file that records no grid (written before sweep
+        files recorded theirs) or does not exist.
     """
     import itertools
     from pathlib import Path
 
-    from stchaos.run.grid import point_name
+    from stchaos.run.grid import point_key, point_name
 
-    stored = read_phase_points(path) if Path(path).exists() else {}
+    exists = Path(path).exists()
+    if vary is None:
+        vary = storage.read_sweep_grid(path) if exists else None
+        if vary is None:
+            raise InputError(f"{path} records no grid (a file of an older stchaos, or none yet); give vary=")
+    stored = {point_key(p["values"]): p for p in read_phase_points(path).values()} if exists else {}
     points = []
     for combo in itertools.product(*vary.values()):
         values = dict(zip(vary, combo))
-        group = point_name(values)
-        p = stored.get(group)
+        p = stored.get(point_key(values))
         if p is None:
-            p = {"group": group, "values": values, "status": PENDING, "wall_s": None, "phase": PENDING, "rule": None,
-                 "reason": "not computed yet", "notes": [], "features": None, "lambda1": None,
+            p = {"group": point_name(values), "values": values, "status": PENDING, "wall_s": None, "phase": PENDING,
+                 "rule": None, "reason": "not computed yet", "notes": [], "features": None, "lambda1": None,
                  "lambda1_stderr": None, "speed": None, "seed": values.get(REPLICA)}
         points.append(dict(p, computed=p["phase"] != PENDING))
     return PhaseDiagram(target=str(target), out=str(path), vary={k: list(v) for k, v in vary.items()}, points=points,

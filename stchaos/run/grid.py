@@ -17,17 +17,43 @@ MAX_POINTS = 100_000
 
 
 def format_value(value) -> str:
-    """A parameter value as it appears in a group name (``28``, ``0.3``, ``true``, ``rk4``)."""
+    """A parameter value as it appears in a group name (``28``, ``0.3``, ``true``, ``rk4``).
+
+    A float is written to 12 significant digits when those give it back
+    exactly, else in full (the shortest text that does: ``29.000000000001``),
+    so two different floats never share a name.
+    """
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
-        return f"{value:.12g}"
+        text = f"{value:.12g}"
+        return text if float(text) == value else repr(value)
     return str(value)
 
 
 def point_name(values: dict) -> str:
     """The HDF5 group name of a point: ``"rho=28,sigma=10"`` (the varied names in order)."""
     return ",".join(f"{k}={format_value(v)}" for k, v in values.items())
+
+
+def point_key(values: dict) -> tuple:
+    """What two points share exactly when they are the same point: every varied name and its value.
+
+    Numbers compare by value, exactly (``64`` and ``64.0`` are one value;
+    ``29`` and ``29.000000000001`` are two: floats as stored, the shortest
+    text that gives the same double back, which is what JSON writes),
+    booleans and strings as themselves. The order of the names does not
+    matter.
+    """
+    def norm(v):
+        v = v.item() if hasattr(v, "item") else v
+        if isinstance(v, bool):
+            return ("bool", v)
+        if isinstance(v, (int, float)):
+            return ("number", v)
+        return ("text", str(v))
+
+    return tuple(sorted((str(k), norm(v)) for k, v in values.items()))
 
 
 @dataclass
@@ -159,9 +185,9 @@ def build_points(target, vary: dict, params: dict | None = None, measure: Measur
         group = point_name(values)
         if "/" in group or group.startswith("."):
             raise InputError(f"point {label}: a value holding '/' or a leading '.' cannot name an HDF5 group")
-        if group in seen:
+        if group in seen or point_key(values) in seen:
             raise InputError(f"point {group} appears twice in the grid (values equal once parsed)")
-        seen.add(group)
+        seen.update((group, point_key(values)))
         tasks.append(PointTask(group=group, values=values,
                                params={k: (values[k] if k in values else v) for k, v in p_params.items()},
                                numerics=p_num))

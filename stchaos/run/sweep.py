@@ -15,7 +15,10 @@ Only the client writes the file, one point at a time as points finish, each
 time atomically (copy, add the group, rename: see
 :func:`stchaos.storage.write_sweep_points`), so the file stays readable whatever
 happens to the sweep, and a rerun of the same sweep skips the points already
-in it. A point that fails (a blow-up, or any exception in the worker) is
+in it: a stored point is reused only when its stored values (``point_json``)
+equal the grid point's exactly (:func:`stchaos.run.grid.point_key`), so a
+rerun over another grid computes its new points beside the old ones, which
+stay in the file. A point that fails (a blow-up, or any exception in the worker) is
 recorded with ``status = "failed: <message>"`` and does not stop the others.
 
 Everything is validated (syntax, parameter names, every point's values and
@@ -25,6 +28,7 @@ when a cluster is needed.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -34,7 +38,7 @@ from stchaos import provenance, storage
 from stchaos.errors import InputError
 from stchaos.models.targets import pin_target
 from stchaos.run.cluster import PointOutcome, check_cluster, default_workers, run_points
-from stchaos.run.grid import build_points
+from stchaos.run.grid import build_points, point_key
 from stchaos.run.measures import Measure, get_measure
 
 
@@ -131,7 +135,11 @@ def sweep(target, vary: dict, params: dict | None = None, measure: Measure | str
     out : path
         The sweep file (layout in :mod:`stchaos.storage`). If it exists it must
         hold a sweep with the same target, measure, varied names, fixed
-        parameters and numerics: its finished points are skipped.
+        parameters and numerics; its finished points whose stored values equal
+        a grid point's exactly (:func:`stchaos.run.grid.point_key`) are
+        skipped, the other grid points computed and added, the points of other
+        grids kept. The file records the grid of the call that last added
+        points (``grid_json``).
     progress : callable, optional
         ``progress("points", done, total)`` over the points computed now.
     on_point : callable, optional
@@ -158,7 +166,9 @@ def sweep(target, vary: dict, params: dict | None = None, measure: Measure | str
     ------
     InputError
         Anything wrong in what was asked, found before any cluster starts;
-        an unreachable scheduler; an ``out`` holding another sweep.
+        an unreachable scheduler; an ``out`` holding another sweep, or (a
+        file of an older stchaos, whose group names kept 12 digits) a group
+        of a grid point's name that holds other values.
     """
     start = time.perf_counter()
     measure = get_measure(measure)
@@ -171,19 +181,30 @@ def sweep(target, vary: dict, params: dict | None = None, measure: Measure | str
                 "params": {k: str(v) for k, v in (params or {}).items()},
                 "numerics": {k: v for k, v in numerics.items()}}
     settings = json.loads(json.dumps(settings))  # as it reads back from the file
+    grid = {k: _unique([t.values[k] for t in tasks]) for k in vary}
+    try:
+        json.dumps(grid, allow_nan=False)
+    except ValueError:
+        raise InputError(f"vary={vary}: every value must be finite") from None
     old_settings, finished = storage.read_sweep(out)
     if old_settings is not None and old_settings != settings:
         raise InputError(f"{out} holds a sweep with other settings ({_settings_difference(old_settings, settings)}); "
                          "choose another output file or remove it")
-    records: dict[str, PointRecord] = {}
-    todo = []
-    for task in tasks:
-        info = finished.get(task.group)
+    stored_at = {point_key(info["values"]): name for name, info in finished.items()}
+    records: list = [None] * len(tasks)
+    todo, todo_at = [], []
+    for i, task in enumerate(tasks):
+        name = stored_at.get(point_key(task.values))
+        if name is None and task.group in finished:
+            raise InputError(f"{out}: its group {task.group} holds {_exact(finished[task.group]['values'])}, not "
+                             f"{_exact(task.values)} of this grid (an older stchaos named groups by 12 digits); "
+                             "choose another output file")
+        info = finished.get(name)
         if info is not None and (info["status"] == "complete" or not retry_failed):
-            records[task.group] = PointRecord(task.group, task.values, info["status"], info["wall_s"], False,
-                                              info["max_exponent"])
-        else:
-            todo.append(task)
+            records[i] = PointRecord(name, task.values, info["status"], info["wall_s"], False, info["max_exponent"])
+        else:  # not in the file, or failed there and retried (into its group)
+            todo.append(task if name is None else dataclasses.replace(task, group=name))
+            todo_at.append(i)
     if on_plan is not None:
         on_plan(len(todo), len(tasks) - len(todo))
     n_workers = None
@@ -199,14 +220,14 @@ def sweep(target, vary: dict, params: dict | None = None, measure: Measure | str
         if measure.stored is not None:  # what of the result the file keeps, and extra attributes
             extra, stored = measure.stored(stored)
             attrs.update(extra)
-        storage.write_sweep_points(out, settings, [(task.group, attrs, stored)], measure.layout)
+        storage.write_sweep_points(out, settings, [(task.group, attrs, stored)], measure.layout, grid=grid)
         lead = None
         res = outcome.result
         if measure.leading_exponent and res is not None and getattr(res, "exponents", None) is not None \
                 and len(res.exponents):
             lead = float(res.exponents[0])
         record = PointRecord(task.group, task.values, outcome.status, outcome.wall_s, True, lead)
-        records[task.group] = record
+        records[todo_at[i]] = record
         if on_point is not None:
             on_point(record)
 
@@ -214,11 +235,15 @@ def sweep(target, vary: dict, params: dict | None = None, measure: Measure | str
                on_outcome=store, keep_results=False)
     return SweepResult(
         target=str(target), measure=measure.name, out=str(out),
-        vary={k: _unique([t.values[k] for t in tasks]) for k in vary},
-        points=[records[t.group] for t in tasks], computed=len(todo), skipped=len(tasks) - len(todo),
+        vary=grid, points=records, computed=len(todo), skipped=len(tasks) - len(todo),
         workers=n_workers, scheduler=scheduler, wall_s=time.perf_counter() - start,
         leading_exponent=measure.leading_exponent,
     )
+
+
+def _exact(values: dict) -> str:
+    """``rho=30.0000000000001``: a point's values in full (as stored), for a message."""
+    return ",".join(f"{k}={v!r}" for k, v in values.items())
 
 
 def _unique(values: list) -> list:

@@ -23,8 +23,8 @@ from stchaos.storage.ensemble import read_ensemble, write_ensemble
 from stchaos.storage.scaling import read_scaling, write_scaling
 from stchaos.storage.simulation import field_names, last_state, read_simulation, write_simulation
 from stchaos.storage.spectrum import write_spectrum
-from stchaos.storage.sweep import SWEEP_POINT_ATTRS, read_sweep, write_sweep_points
+from stchaos.storage.sweep import SWEEP_POINT_ATTRS, read_sweep, read_sweep_grid, write_sweep_points
 
 __all__ = ["locks_output", "output_lock", "mark_failed", "read_ensemble", "write_ensemble", "atomic_path", "check_writable", "open_hdf5", "read_checkpoint", "write_checkpoint", "read_scaling", "write_scaling",
            "field_names", "last_state", "read_simulation", "write_simulation", "write_spectrum",
-           "SWEEP_POINT_ATTRS", "read_sweep", "write_sweep_points"]
+           "SWEEP_POINT_ATTRS", "read_sweep", "read_sweep_grid", "write_sweep_points"]

@@ -3,10 +3,14 @@
 Layout of a sweep file (netCDF-4 groups; conventions: :mod:`stchaos.storage.netcdf`)::
 
     /                       attrs: kind="sweep", sweep_json (target, measure, --set values, numerics, the
-                                   varied names), created, updated, provenance (provenance_json,
+                                   varied names: what a resume must match), grid_json (name -> values of
+                                   the grid of the run that last added points; absent in older
+                                   files), created, updated, provenance (provenance_json,
                                    stchaos_version, git_commit, command: of the run that last added points)
-    /<name>=<value>,...     one group per point, e.g. "rho=28,sigma=10"; attrs: status ("complete" or
-                            "failed: <message>"), point_json (the varied values), wall_s, one attribute per
+    /<name>=<value>,...     one group per point, e.g. "rho=28,sigma=10" (floats to 12 significant digits
+                            when those are exact, else in full); attrs: status ("complete" or
+                            "failed: <message>"), point_json (the varied values, exactly: a resume
+                            reuses the point only for equal values), wall_s, one attribute per
                             varied value; below it the layout of a ``stchaos spectrum --out`` file
                             (:func:`~stchaos.storage.spectrum.write_spectrum_group`: its root attributes,
                             summary_json included, on the group) or of a ``stchaos simulate --out`` file
@@ -37,7 +41,7 @@ SWEEP_POINT_ATTRS = ("status", "point_json", "wall_s", "kind", "system", "scene"
                      "warnings_json")
 
 
-def write_sweep_points(path, settings: dict, points, layout: str) -> Path:
+def write_sweep_points(path, settings: dict, points, layout: str, grid: dict | None = None) -> Path:
     """Add (or replace) point groups in the sweep file ``path``, atomically.
 
     The file is copied to a temporary name, the groups are added there, and
@@ -58,6 +62,9 @@ def write_sweep_points(path, settings: dict, points, layout: str) -> Path:
         Which layout the point's group holds:
         :func:`~stchaos.storage.spectrum.write_spectrum_group` or
         :func:`~stchaos.storage.simulation.write_simulation_group`.
+    grid : dict, optional
+        name -> values of the grid that adds these points, stored as the
+        root attribute ``grid_json`` (replacing the one there).
 
     Returns
     -------
@@ -74,6 +81,8 @@ def write_sweep_points(path, settings: dict, points, layout: str) -> Path:
             f.attrs["kind"] = KIND
             f.attrs["created"] = now()
         f.attrs["sweep_json"] = json.dumps(settings, allow_nan=False)
+        if grid is not None:
+            f.attrs["grid_json"] = json.dumps(grid, allow_nan=False)
         f.attrs["updated"] = now()
         write_provenance(f)
         for name, attrs, result in points:
@@ -114,3 +123,15 @@ def read_sweep(path) -> tuple[dict | None, dict]:
                 "max_exponent": float(exps[0]) if exps is not None and exps.size else None,
             }
     return settings, points
+
+
+def read_sweep_grid(path) -> dict | None:
+    """name -> values of the grid that last added points to the sweep file ``path`` (its ``grid_json``).
+
+    None for a file written before sweep files recorded their grid (its
+    points still carry their values, ``point_json``).
+    """
+    with open_hdf5(path) as f:
+        if f.attrs.get("kind") != KIND:
+            raise InputError(f"{path} is not a sweep file written by 'stchaos sweep'")
+        return json.loads(f.attrs["grid_json"]) if "grid_json" in f.attrs else None

@@ -319,3 +319,10 @@ def test_cli_two_seeds_per_point_are_kept_in_the_file_and_combined_per_cell(tmp_
     partial = stored_diagram(out, "segregated", {"zeta1": [0.5, 3.0], "seed": [0, 1]})
     assert [p["phase"] for p in partial.points] == ["homogeneous", "homogeneous", PENDING, PENDING]
     assert partial.computed == 2 and [c["phase"] for c in partial.cells()] == ["homogeneous", PENDING]
+    # points are found by their values, exactly: 0.5 + 1e-13 is another point (pending), though it agrees with
+    # 0.5 in the 12 digits of a group name; without a grid, the one the file records (of the last run)
+    near = stored_diagram(out, "segregated", {"zeta1": [0.5000000000001], "seed": [0, 1]})
+    assert [p["phase"] for p in near.points] == [PENDING, PENDING] and near.points[0]["group"] == \
+        "zeta1=0.5000000000001,seed=0"
+    recorded = stored_diagram(out, "segregated")
+    assert recorded.vary == {"zeta1": [0.5], "seed": [0, 1]} and recorded.computed == 2

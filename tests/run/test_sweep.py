@@ -317,3 +317,42 @@ def test_cli_json_summary_and_failure_line(tmp_path):
     assert d["points"][0]["max_exponent"] > 0.5 and d["points"][0]["wall_s"] > 0
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and "1 of 2 points failed" in lines[0]
+
+
+# --- (5) a resume with a changed grid: points are reused only where their values are equal ----------------------
+
+def test_resume_with_another_grid_reuses_only_points_of_equal_values(tmp_path, cluster_address):
+    out = tmp_path / "grid.h5"
+    sweep("lorenz63", {"rho": [28.0, 29.0]}, out=out, scheduler=cluster_address, **CHEAP)
+    with h5py.File(out, "r") as f:
+        e29 = f["rho=29"]["exponents"][()]
+    res = sweep("lorenz63", {"rho": [28.0, 30.0]}, out=out, scheduler=cluster_address, **CHEAP)
+    assert [(p.group, p.computed) for p in res.points] == [("rho=28", False), ("rho=30", True)]
+    # 29 + 1e-12 agrees with 29 in the 12 digits a group name used to keep: another point all the same
+    near = 29.000000000001
+    res = sweep("lorenz63", {"rho": [near]}, out=out, scheduler=cluster_address, **CHEAP)
+    assert (res.computed, res.skipped) == (1, 0) and res.points[0].values == {"rho": near}
+    with h5py.File(out, "r") as f:
+        groups = {k: json.loads(f[k].attrs["point_json"])["rho"] for k in f}
+        np.testing.assert_array_equal(f["rho=29"]["exponents"][()], e29)  # the old point kept as it was
+        assert json.loads(f.attrs["grid_json"]) == {"rho": [near]}  # the grid of the last call that wrote
+    assert groups == {"rho=28": 28.0, "rho=29": 29.0, "rho=30": 30.0, f"rho={near!r}": near}
+
+
+def test_old_file_whose_group_name_holds_other_values(tmp_path, monkeypatch):
+    """Files written before the group names kept every digit: a point is found by its values, and a grid
+    point whose name is taken by other values is an error, before any cluster starts."""
+    from stchaos import storage
+
+    monkeypatch.setattr(cluster_mod, "dask_client", lambda *a, **k: (_ for _ in ()).throw(AssertionError()))
+    out = tmp_path / "old.h5"
+    settings = {"target": "lorenz63", "measure": "spectrum", "vary": ["rho"], "params": {},
+                "numerics": {"t_total": 50.0}}
+    attrs = {"status": "complete", "point_json": json.dumps({"rho": 30.0000000000001}), "wall_s": 1.0}
+    storage.write_sweep_points(out, settings, [("rho=30", attrs, None)], "spectrum")  # no grid_json: an old file
+    before = out.read_bytes()
+    res = sweep("lorenz63", {"rho": [30.0000000000001]}, out=out, t_total=50.0)
+    assert (res.computed, res.skipped) == (0, 1) and res.points[0].group == "rho=30"
+    with pytest.raises(InputError, match="rho=30 holds rho=30.0000000000001"):
+        sweep("lorenz63", {"rho": [30.0]}, out=out, t_total=50.0)
+    assert out.read_bytes() == before

@@ -71,7 +71,7 @@ SCALING_LENGTH_ATTRS = {"length", "n", "status", "wall_s", "system", "is_map", "
 SCALING_LENGTH_MEMBERS = {"exponent": DS, "interval": DS, "component": DS, "exponents": DS, "stderr": DS,
                           "local_exponents": DS, "final_state": DS, "final_tangent": DS}
 
-SWEEP_ROOT_ATTRS = {"kind", "sweep_json", "created", "updated"}
+SWEEP_ROOT_ATTRS = {"kind", "sweep_json", "grid_json", "created", "updated"}
 SWEEP_SETTINGS = {"target", "measure", "vary", "params", "numerics"}
 SWEEP_POINT_ATTRS = {"status", "point_json", "wall_s"}  # and one attribute per varied value
 
@@ -263,6 +263,7 @@ def test_sweep_file_of_spectra(files):
         settings = json.loads(f.attrs["sweep_json"])
         _same(settings, SWEEP_SETTINGS, "keys of sweep_json")
         assert settings["vary"] == ["rho"] and settings["measure"] == "spectrum"
+        assert json.loads(f.attrs["grid_json"]) == summary["vary"] == {"rho": [28.0, 30.0]}  # the grid's values
         _same(_members(f), {"rho=28": GROUP, "rho=30": GROUP}, "members of /")  # one group per point
         _provenance(f, "stchaos " + " ".join(files.argv("sweep spectrum")))
         for point in summary["points"]:
