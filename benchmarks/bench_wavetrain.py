@@ -101,9 +101,12 @@ def pde_wavetrains(points, t_total=220.0) -> list:
         length = res.parameters["length"]
         m = f.get("symmetry") or 1
         speed = f.get("speed")
+        # the comoving system at the PDE's speed only for a wavetrain: a standing state's speed (~1e-8) makes
+        # the comoving field (N / Delta, Delta ~ v) stiff enough to stall the cycle search for tens of minutes
+        travelling = res.phase == "wavetrain" and bool(speed)
         p = res.parameters
         vals = wt.comoving_values(dict(B=p["B"], zeta1=z1, alpha=a, c=p["c"], k=p["k"], zeta2=p["zeta2"],
-                                       chi0=p["chi0"], v=-abs(speed) if speed else -1.0))
+                                       chi0=p["chi0"], v=-abs(speed) if travelling else -1.0))
         vh = wt.hopf_speed(vals)
         near = []
         if vh is not None:
@@ -111,7 +114,7 @@ def pde_wavetrains(points, t_total=220.0) -> list:
                 near += [{"v": -vh * fr, **c} for c in _light_cycles(dict(vals, v=-vh * fr))]
         row = {"zeta1": z1, "alpha": a, "phase": res.phase, "reason": res.reason, "speed": speed,
                "wavelength": length / m if res.phase == "wavetrain" else None,
-               "comoving_hopf_speed": vh, "comoving_cycles_at_pde_speed": _light_cycles(vals) if speed else [],
+               "comoving_hopf_speed": vh, "comoving_cycles_at_pde_speed": _light_cycles(vals) if travelling else [],
                "comoving_cycles_near_hopf": near, "wall_s": time.time() - t0}
         print("pde", z1, a, res.phase, "speed", speed, "wavelength", row["wavelength"], "hopf", vh,
               "cycles near hopf", [(round(c["v"], 3), round(c["wavelength"], 1)) for c in near], flush=True)
@@ -135,17 +138,23 @@ def nucleation_runs(zeta1s, t_total=40.0, t_fit=(15.0, 40.0)) -> dict:
             "t_total": t_total, "t_fit": list(t_fit), "noise": 1e-4}
 
 
+def _points(text: str) -> list:
+    return [tuple(float(v) for v in pair.split(",")) for pair in text.split()]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="wavetrain.json")
     ap.add_argument("--figures", default="", help="folder for the phase portraits (none if empty)")
     ap.add_argument("--parts", default="paper_point,plane,pde,nucleation",
                     help="comma-separated parts to run (default: all four)")
+    ap.add_argument("--pde-points", type=_points, default=_points("17,-2.32 12,-2.32 17,-1 17,-3.5"),
+                    help="the (zeta1, alpha) of part pde, as 'Z,A Z,A ...' (default: 17,-2.32 12,-2.32 17,-1 17,-3.5)")
     args = ap.parse_args(argv)
     parts = {
         "paper_point": lambda: paper_point(args.figures),
         "plane": lambda: plane([5.0, 9.68, 14.0, 20.0], [-4.0, -2.32, -1.5, -0.5]),
-        "pde": lambda: pde_wavetrains([(17.0, -2.32), (12.0, -2.32), (17.0, -1.0), (17.0, -3.5)]),
+        "pde": lambda: pde_wavetrains(args.pde_points),
         "nucleation": lambda: nucleation_runs([6.38, 9.71, 10.5, 11.0, 11.8, 12.6, 14.57]),
     }
     t0 = time.time()
