@@ -1,0 +1,132 @@
+"""Benchmark (not a test): the travelling pulse at B = 5 with one pulse in the box, and its onset at n = 256.
+
+    nice -n 10 .venv/bin/python benchmarks/bench_pulses_fine.py --part single   # ~1 core-minute
+    nice -n 10 .venv/bin/python benchmarks/bench_pulses_fine.py --part onset    # ~20 core-minutes
+
+Same model and parameters as ``bench_pulses.py`` (the ``simplified`` scene at
+the translation reduction's k = 1, D = 0.5, zeta2 = 0.2, alpha = 0.2, c = 0;
+L = 10), and the same measurement (``bench_pulses.pde_point``).
+
+* ``single`` writes ``docs/data/pulses_single.json``. The sweeps of
+  ``bench_pulses.py`` at B = 5 hold two pulses in L = 10 (from noise). Here the
+  run starts from one myosin bump (Gaussian of width 0.5, amplitude 1 over the
+  homogeneous r = 1, total myosin kept) at zeta1 = 18 and is continued down
+  (each point from the previous state plus mean-free noise of rms 1e-3; steps
+  of 1, of 0.5 below 11) to the first point without a travelling pulse, then
+  up from the bump at 18.5 to 24 in steps of 0.5, to the first collapse. So each
+  pulse holds about twice the myosin of the two-pulse state's; the first-order
+  boundary layer's v at each point's measured myosin per pulse R is set beside
+  the PDE's speed, as in ``bench_pulses.py`` for two pulses.
+* ``onset`` writes ``docs/data/pulses_onset_fine.json``: the onset and the
+  hysteresis window at B = 5 on the fine grid (n = 256, fourth order,
+  dt = 5e-4), in steps of 0.25 in zeta1: a sweep up from zeta1 = 10 from noise
+  (continued, with the same perturbation) to the first travelling pulse and
+  two steps beyond, then down from there to the first homogeneous point;
+  t = 150 per point. The linear threshold of the fine grid is computed beside.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import bench_pulses as bp  # noqa: E402
+
+#: the single pulse's start: one Gaussian bump of myosin over r = 1 (width, amplitude, centre)
+BUMP = {"width": 0.5, "amplitude": 1.0, "centre": 5.0}
+
+
+def bump_state(n: int, length: float) -> np.ndarray:
+    """``(eps, rho)`` with eps = 0 and one myosin bump, its mean the homogeneous r = 1/k = 1."""
+    x = np.arange(n) * length / n
+    rho = 1.0 + BUMP["amplitude"] * np.exp(-(x - BUMP["centre"]) ** 2 / (2 * BUMP["width"] ** 2))
+    return np.concatenate([np.zeros(n), rho / rho.mean()])
+
+
+def single(path: str, *, t_total=100.0, perturbation=1e-3) -> dict:
+    from stchaos import provenance
+
+    data = {"provenance": provenance.record(), "parameters": bp._check_same_parameters(), "bump": BUMP,
+            "settings": {"t_total": t_total, "t_window": 10.0, "perturbation": perturbation, "B": 5.0}, "points": []}
+    rng = np.random.default_rng(4000)
+    t0 = time.perf_counter()
+    params = {**bp.TRANSLATION, **bp.GRID, "B": 5.0}
+    down = [*np.arange(18.0, 10.9, -1.0), *np.arange(10.5, 5.9, -0.5)]  # steps of 0.5 near the lower end
+    for tag, values in (("down", down), ("up", np.arange(18.5, 24.1, 0.5))):
+        state = bump_state(bp.GRID["n"], bp.GRID["length"])  # each sweep starts from the one bump
+        for z in values:
+            out, last = bp.pde_point({**params, "zeta1": float(z)}, state, t_total=t_total, t_window=10.0,
+                                     dt=1e-3, seed=0, tag=tag)
+            data["points"].append(out)
+            bp._write(path, data)
+            if last is None or not bp._travelling(out):
+                break
+            state = bp.perturb(last, perturbation, rng)
+    data["boundary_layer"] = bp.boundary_layer_at(data["points"], bp._load(os.path.join(bp.DATA,
+                                                                                     "pulses_reductions.json")))
+    data["wall_s"] = time.perf_counter() - t0
+    bp._write(path, data)
+    return data
+
+
+def onset(path: str, *, t_total=150.0, perturbation=1e-3, step=0.25) -> dict:
+    from stchaos import provenance
+
+    lin = bp.linear_threshold(5.0, bp.FINE)
+    data = {"provenance": provenance.record(), "linear_threshold_fine_grid": lin,
+            "settings": {"t_total": t_total, "t_window": 10.0, "perturbation": perturbation, "step": step,
+                         "B": 5.0, "grid": bp.FINE, "dt": 5e-4}, "points": []}
+    rng = np.random.default_rng(5000)
+    t0 = time.perf_counter()
+    params = {**bp.TRANSLATION, **bp.FINE, "B": 5.0}
+
+    def run(z, state, tag):
+        start = None if state is None else bp.perturb(state, perturbation, rng)
+        out, last = bp.pde_point({**params, "zeta1": float(z)}, start, t_total=t_total, t_window=10.0, dt=5e-4,
+                                 seed=0, tag=tag)
+        out["zeta1_linear_grid"] = lin["zeta1"]
+        data["points"].append(out)
+        bp._write(path, data)
+        return out, last
+
+    z, state, beyond = 10.0, None, None
+    while z <= 14.0 and (beyond is None or z <= beyond):
+        out, state = run(z, state, "up")
+        if state is None:
+            break
+        if beyond is None and bp._travelling(out):
+            beyond = z + 2 * step
+        z += step
+    z -= step
+    while state is not None and z > 6.0:
+        z -= step
+        out, state = run(z, state, "down")
+        if state is None or out.get("contrast_end", 0.0) < 1e-3:
+            break
+    data["wall_s"] = time.perf_counter() - t0
+    bp._write(path, data)
+    return data
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--part", choices=("single", "onset"), required=True)
+    ap.add_argument("--data", default=bp.DATA, help="folder of the JSON files (default docs/data)")
+    args = ap.parse_args(argv)
+    from stchaos import provenance
+
+    provenance.set_command(["benchmarks/bench_pulses_fine.py", *(argv if argv is not None else sys.argv[1:])])
+    if args.part == "single":
+        single(os.path.join(args.data, "pulses_single.json"))
+    else:
+        onset(os.path.join(args.data, "pulses_onset_fine.json"))
+
+
+if __name__ == "__main__":
+    main()
