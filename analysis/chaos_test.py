@@ -143,7 +143,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from analysis.embedding import choose_delay, choose_dimension, delay_vectors, mean_period
 from analysis.neighbours import theiler_neighbours
@@ -307,13 +306,8 @@ def _periodic_prediction_error(z, dim, delay, horizon, neighbours, theiler, refe
     ext = z[np.arange(n + span + horizon) % n]
     X = delay_vectors(ext[:n + span], dim, delay)  # n vectors, row i starts at sample i
     refs = default_references(n) if references is None else np.asarray(references, dtype=np.intp)
-    k = min(n, neighbours + 2 * w + 1)  # the window holds 2 w + 1 vectors: this many always leave enough
-    _, j = cKDTree(X).query(X[refs], k=k)
-    j = j.reshape(refs.size, k)
-    gap = np.abs(j - refs[:, None])
-    ok = np.minimum(gap, n - gap) > w
-    order = np.argsort(~ok, axis=1, kind="stable")[:, :neighbours]  # the nearest outside the window, in order
-    return _rms_error(ext, refs, np.take_along_axis(j, order, axis=1), span + horizon)
+    _, j = theiler_neighbours(X, neighbours, w, queries=refs, circular=True)  # the length check leaves enough
+    return _rms_error(ext, refs, j, span + horizon)
 
 
 def _rms_error(z, refs, j, ahead: int) -> float:

@@ -9,6 +9,11 @@ those inside the window, and queries again, with more, only the points that
 still lack neighbours. Since at most ``2w + 1`` points lie inside a window,
 ``k + 2w + 1`` neighbours always suffice, so the result is exact.
 
+With ``circular=True`` time is periodic, as on the periodic continuation of
+a series (index ``i`` and ``i + n`` are the same sample): the window is
+``min(|i - j|, n - |i - j|) <= w``, so the first and the last samples are
+close in time too. It still holds at most ``2w + 1`` points.
+
 References
 ----------
 .. [1] J. Theiler, "Spurious dimension from correlation algorithms applied to
@@ -47,6 +52,7 @@ def theiler_neighbours(
     radius: float | None = None,
     norm: str = "euclidean",
     tree: cKDTree | None = None,
+    circular: bool = False,
 ):
     """The ``k`` nearest neighbours of each query point outside its Theiler window.
 
@@ -70,6 +76,10 @@ def theiler_neighbours(
     norm : {"euclidean", "max"}
     tree : cKDTree, optional
         A tree already built on ``points[:n_candidates]`` with the same norm.
+    circular : bool
+        Periodic time with period ``n`` (the number of points): the window
+        leaves out the candidates with ``min(|i - j|, n - |i - j|) <= w``
+        (default ``False``: ``|i - j| <= w``).
 
     Returns
     -------
@@ -104,7 +114,8 @@ def theiler_neighbours(
             d, j = tree.query(points[q_idx[rows]], k=kq, p=p, distance_upper_bound=upper)
             d = d.reshape(rows.size, kq)
             j = j.reshape(rows.size, kq)
-            ok = np.isfinite(d) & (np.abs(j - q_idx[rows, None]) > w)
+            gap = np.abs(j - q_idx[rows, None])
+            ok = np.isfinite(d) & ((np.minimum(gap, n - gap) if circular else gap) > w)
             count = ok.sum(axis=1)
             # done: k found, or the query ran out of candidates within the radius, or kq was enough
             done = (count >= k) | ~np.isfinite(d[:, -1]) | (kq >= full)

@@ -22,7 +22,14 @@ if it is the same for a range of neighbourhood sizes). The systematic part there
 estimates from neighbours about 2 and 4 times as far as the nearest
 (:data:`DISTANCE_FACTORS`; the same span, a factor 4, over which
 :func:`analysis.kantz.kantz` varies its radius), chosen by rank from the
-measured neighbour distances (:func:`distance_ranks`).
+measured neighbour distances (:func:`distance_ranks`) of a pilot of
+:data:`analysis.divergence_curve.PILOT_REFERENCES` reference points. One
+neighbour query at the final horizon, for as many neighbours as the
+farthest of these ranks, serves all three curves (for shorter series the
+pilot is every reference point, and its query is that one): the
+alternatives share the embedding, the KD-tree and the reference points
+with the nearest neighbours' curve, which gives the same estimates as
+rerunning the method with ``neighbour_rank`` set to each rank.
 
 References
 ----------
@@ -38,6 +45,7 @@ References
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from analysis.divergence_curve import (HORIZON_START, N_BATCHES, PILOT_REFERENCES, LargestExponentResult,
                                        PairDistances, add_embedding_systematic, add_systematic, batch_of, batch_sum,
@@ -206,15 +214,41 @@ def rosenstein(
                  + (f", neighbour_rank={rank})" if rank > 1 else ")"),
                  "use a longer series, or a smaller dim, delay, theiler window or horizon")
     plateau = plateau_level(X, "mean_log")
+    final = {}  # the last curve over every reference point: after follow(), the final horizon's
+
+    def neighbours(n_traj):
+        # every reference point's neighbours at rank and at the farther ranks (about 2 and 4 times as far as the
+        # nearest, see the module's docstring, measured on a pilot of the reference points): one tree, and one
+        # query where the pilot holds every reference point
+        tree = cKDTree(X[:n_traj])
+        n_ranks = max(1, min(MAX_RANK, n_traj - 2 * w - 1))
+        pilot = np.arange(0, n_traj, max(1, n_traj // PILOT_REFERENCES))
+        d, j = theiler_neighbours(X[:n_traj], max(rank, n_ranks), w, queries=pilot, tree=tree)
+        ranks = [(r, f) for r, f in distance_ranks(d[:, :n_ranks]) if r != rank]
+        if pilot.size < n_traj:
+            _, j = theiler_neighbours(X[:n_traj], max([rank] + [r for r, _ in ranks]), w, tree=tree)
+        return ranks, j
+
+    def curve_of(h, q, j):
+        # the curve of the pairs (q, j), j < 0 where a reference point has no such neighbour
+        ok = j >= 0
+        dist_of = PairDistances(setup.series, h, emb.dim, emb.delay)  # the vectors are delays of these rows
+        return divergence_curve(dist_of, q[ok], j[ok], setup.n_batches)
 
     def curve_at(h, stride=1):
         # references and neighbours among the first nv - h + 1 vectors: every pair is followed h steps
+        if stride == 1 and final.get("h") == h:
+            return final["curve"]  # the automatic horizon's last curve is the final one
         n_traj = nv - h + 1
         q = np.arange(0, n_traj, stride)
-        d, j = theiler_neighbours(X[:n_traj], rank, w, queries=q)
-        ok = j[:, rank - 1] >= 0
-        dist_of = PairDistances(setup.series, h, emb.dim, emb.delay)  # the vectors are delays of these rows
-        return divergence_curve(dist_of, q[ok], j[ok, rank - 1], setup.n_batches)
+        if systematic and stride == 1:
+            ranks, j = neighbours(n_traj)
+        else:
+            ranks, (_, j) = [], theiler_neighbours(X[:n_traj], rank, w, queries=q)
+        curve = curve_of(h, q, j[:, rank - 1])
+        if stride == 1:
+            final.update(h=h, ranks=ranks, j={r: j[:, r - 1] for r, _ in ranks}, curve=curve)
+        return curve
 
     sums, counts = follow(setup, curve_at, plateau)
     res = largest_exponent("rosenstein", setup, sums, counts, plateau, fit_region=fit_region, rel_tol=rel_tol,
@@ -224,14 +258,16 @@ def rosenstein(
                      rel_tol=rel_tol, min_rise=min_rise, systematic=False)
         add_embedding_systematic(res, lambda dim, delay: rosenstein(
             x, dim=dim, delay=delay, neighbour_rank=rank, **again))
-        # the neighbours' distance: about 2 and 4 times the nearest (see the module's docstring)
-        n_traj = nv - sums.shape[1] + 1
-        q = np.arange(0, n_traj, max(1, n_traj // PILOT_REFERENCES))
-        d, _ = theiler_neighbours(X[:n_traj], max(1, min(MAX_RANK, n_traj - 2 * w - 1)), w, queries=q)
-        ranks = [(r, f) for r, f in distance_ranks(d) if r != rank]
-        add_systematic(res, "neighbour_distance", [{"neighbour_rank": r} for r, _ in ranks],
-                       lambda neighbour_rank: rosenstein(x, dim=emb.dim, delay=emb.delay,
-                                                         neighbour_rank=neighbour_rank, **again))
+        # the farther neighbours: the final query's other columns (a rank <= MAX_RANK always passes min_length)
+        h, ranks, j = final["h"], final["ranks"], final["j"]
+        refs = np.arange(nv - h + 1)
+
+        def at_rank(neighbour_rank):
+            s, c = curve_of(h, refs, j[neighbour_rank])
+            return largest_exponent("rosenstein", setup, s, c, plateau, fit_region=fit_region, rel_tol=rel_tol,
+                                    min_rise=min_rise)
+
+        add_systematic(res, "neighbour_distance", [{"neighbour_rank": r} for r, _ in ranks], at_rank)
         alternatives = res.systematic["neighbour_distance"]["alternatives"]
         for entry, (_, factor) in zip(alternatives, ranks):
             entry["distance_factor"] = factor

@@ -126,6 +126,32 @@ def test_theiler_neighbours_radius_and_candidates(rng):
     assert j2.max() < 200 and d2.shape == (200,)
 
 
+def test_theiler_neighbours_circular_window_matches_brute_force(rng):
+    # a noisy closed loop sampled once round: the last points are the first ones' neighbours in space and, on
+    # periodic time, in time too
+    n, w, k = 60, 3, 3
+    phase = 2 * np.pi * np.arange(n) / n
+    pts = np.column_stack([np.cos(phase), np.sin(phase)]) + 0.01 * rng.standard_normal((n, 2))
+    dist = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2)
+    gap = np.abs(np.arange(n)[:, None] - np.arange(n)[None, :])
+    found = {}
+    for circular, lag in ((False, gap), (True, np.minimum(gap, n - gap))):
+        outside = np.where(lag > w, dist, np.inf)
+        ref = np.argsort(outside, axis=1, kind="stable")[:, :k]
+        d, j = theiler_neighbours(pts, k, w, circular=circular)
+        np.testing.assert_array_equal(j, ref)
+        np.testing.assert_allclose(d, np.take_along_axis(outside, ref, axis=1), rtol=1e-12)
+        found[circular] = j
+        # some query points, the candidates the first 50 rows (time still periodic with period n)
+        q, m = np.array([0, 2, 30, 49, 58]), 50
+        ref = np.argsort(outside[q][:, :m], axis=1, kind="stable")[:, :k]
+        _, j = theiler_neighbours(pts, k, w, queries=q, n_candidates=m, circular=circular)
+        np.testing.assert_array_equal(j, ref)
+    # the windows differ exactly where the plain one lets the seam's other side in: the first and last w rows
+    rows = np.nonzero(np.any(found[False] != found[True], axis=1))[0]
+    np.testing.assert_array_equal(rows, np.r_[0:w, n - w:n])
+
+
 def test_theiler_window_larger_than_series_leaves_no_neighbour(rng):
     pts = rng.random((20, 2))
     d, j = nearest_neighbour(pts, 25)
