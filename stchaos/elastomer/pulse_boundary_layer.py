@@ -19,9 +19,12 @@ Delta^2 rho2`` gives, for v < 0:
 (``rho = rho0 exp(-int (eps - eps0))`` expanded; c3 from the total myosin
 ``int rho dxi = R``). The integration constants are fixed as the paper's
 printed solutions fix them: ``eps_n(0) = eps_n'(0) = 0`` and ``w_n(0) = 0``
-for n >= 1 (so K1 = zeta1 c3 - A). :func:`inner` integrates this hierarchy
-numerically (DOP853 at rtol 1e-11); :func:`printed_inner` evaluates the
-paper's printed closed forms of eps1, rho1 and eps2 for comparison.
+for n >= 1 (so K1 = zeta1 c3 - A). :func:`inner` evaluates the hierarchy's
+closed forms, which sympy derives once per process (integration by parts in
+the polynomials of X, exp(-c2 X^2 / 2), erf(sqrt(c2 / 2) X), erf(sqrt(c2) X)),
+or integrates it numerically (``method="ode"``, DOP853 at rtol 1e-11);
+:mod:`stchaos.elastomer.pulse_boundary_layer_printed` evaluates the paper's
+printed closed forms for comparison (rho2 only after three corrections).
 
 The **outer** regions hold ``rho = 0`` and ``v eps'' = v eps - A eps'``:
 ``eps = eps_min exp(lambda1 (xi + xi_min))`` for ``xi < -xi_min`` and
@@ -29,7 +32,10 @@ The **outer** regions hold ``rho = 0`` and ``v eps'' = v eps - A eps'``:
 ``lambda_{1,2} = (-A -/+ sqrt(A^2 + 4 v^2)) / (2 v)``. The six constants
 (c2, v, eps_min, xi_min, eps_max, xi_max) solve the five matching
 conditions (eps, eps' at -xi_min and xi_max, eps'' at xi_max) and
-``int eps dxi = 0``; :func:`fit` solves them by least squares.
+``int eps dxi = 0``; :func:`fit` solves them by least squares, :func:`solve`
+by Newton. :func:`order_homotopy` follows the first-order solution as the
+second-order terms are switched on: at the paper's parameters the branch turns
+back at a weight of 0.954, before the second order.
 
 References
 ----------
@@ -42,6 +48,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -87,6 +94,75 @@ def _rhs(X, y, c2, c3, v, A, zeta1):
     return [deps1, deps2, dd_eps2, -eps1, -(w1 * eps1 + eps2), eps0, eps1, eps2]
 
 
+# The closed forms.  Every order is a polynomial in Y = sqrt(c2) X, g = exp(-Y^2/2), e1 = erf(Y/sqrt(2)) and
+# e2 = erf(Y), a ring closed under d/dY (g' = -Y g, e1' = sqrt(2/pi) g, e2' = (2/sqrt(pi)) g^2); integration by
+# parts maps each monomial Y^n g^k e1^m e2^j of the hierarchy's integrands back into it.
+
+
+def _ring_integral(sp, f, gens):
+    """An antiderivative in Y of the polynomial ``f`` in ``gens`` = (Y, g, e1, e2), by parts on each monomial."""
+    Y, g, e1, e2 = gens
+    k1, k2 = sp.sqrt(2 / sp.pi), 2 / sp.sqrt(sp.pi)
+    memo: dict = {}
+
+    def d(h):
+        return sp.expand(sp.diff(h, Y) - Y * g * sp.diff(h, g) + k1 * g * sp.diff(h, e1) + k2 * g ** 2 * sp.diff(h, e2))
+
+    def mono(n, k, m, j):
+        if (n, k, m, j) in memo:
+            return memo[n, k, m, j]
+        u = e1 ** m * e2 ** j
+        if k == 0:  # u dv with dv = Y^n dY
+            prim = Y ** (n + 1) / (n + 1)
+            out = prim * u - poly(prim * d(u)) if (m or j) else prim
+        elif n >= 1:  # dv = Y g^k dY, v = -g^k / k
+            out = -g ** k * Y ** (n - 1) * u / k + poly(g ** k * d(Y ** (n - 1) * u) / k)
+        elif k == 1 and j == 0:  # g = e1' / k1
+            out = e1 ** (m + 1) / ((m + 1) * k1)
+        elif k == 2 and m == 0:  # g^2 = e2' / k2
+            out = e2 ** (j + 1) / ((j + 1) * k2)
+        else:  # not met by the hierarchy to second order
+            raise NotImplementedError(f"int Y^{n} g^{k} e1^{m} e2^{j} dY is not in the ring")
+        memo[n, k, m, j] = out = sp.expand(out)
+        return out
+
+    def poly(h):
+        h = sp.expand(h)
+        return sp.Integer(0) if h == 0 else sp.expand(sum(c * mono(*e) for e, c in sp.Poly(h, *gens).terms()))
+
+    return poly(f), d
+
+
+@functools.lru_cache(maxsize=1)
+def _closed_forms():
+    """The hierarchy's closed forms (sympy, once per process), as a NumPy function of
+    (Y, g, e1, e2, c2, c3, A, zeta1, v) returning eps1, eps2, w1, w2, their first and second X-derivatives
+    (eps only) and int_0^X eps1, eps2 dX, with the integration constants of :func:`inner`."""
+    import sympy as sp  # lazy: the derivation runs once, on the first closed-form inner solution
+
+    gens = Y, g, e1, e2 = sp.symbols("Y g e1 e2")
+    c2, c3, A, zeta1 = sp.symbols("c2 c3 A zeta1", positive=True)
+    v = sp.Symbol("v", negative=True)
+    r = sp.sqrt(c2)
+    _, dY = _ring_integral(sp, sp.Integer(0), gens)
+
+    def integral(f):  # int_0^X f dX, X = Y / sqrt(c2)
+        F = _ring_integral(sp, f, gens)[0] / r
+        return sp.expand(F - F.subs({Y: 0, g: 1, e1: 0, e2: 0}))
+
+    eps0 = -1 + r * Y
+    deps1 = (-A * r * Y + zeta1 * c3 * (1 - g)) / v  # K1 = zeta1 c3 - A makes eps1'(0) = 0
+    eps1 = integral(deps1)
+    w1 = integral(-eps1)
+    drho1 = r * dY(c3 * g * w1)
+    d2eps2 = sp.expand(eps0 - (A * deps1 + zeta1 * drho1) / v)
+    deps2 = integral(d2eps2)
+    eps2 = integral(deps2)
+    w2 = integral(-(w1 * eps1 + eps2))
+    out = (eps1, eps2, w1, w2, deps1, deps2, r * dY(deps1), d2eps2, integral(eps1), integral(eps2))
+    return sp.lambdify((Y, g, e1, e2, c2, c3, A, zeta1, v), out, modules="numpy", cse=True)
+
+
 @dataclass
 class Inner:
     """The inner solution on a grid of X (both directions from X = 0).
@@ -124,24 +200,58 @@ class Inner:
         return sum(self.delta ** n * f for n, f in enumerate((self.rho0, self.rho1, self.rho2)[:order + 1]))
 
 
-def inner(X, c2: float, v: float, params: dict | None = None) -> Inner:
+def inner(X, c2: float, v: float, params: dict | None = None, *, method: str = "closed") -> Inner:
     """The inner hierarchy to second order at the points ``X`` (any order, both signs), for v < 0.
+
+    Parameters
+    ----------
+    method : {"closed", "ode"}
+        "closed": the closed forms, derived once per process by sympy (integration by parts in the ring of
+        polynomials in X, exp(-c2 X^2 / 2), erf(sqrt(c2 / 2) X) and erf(sqrt(c2) X)), evaluated in NumPy:
+        microseconds a call. "ode": the hierarchy integrated numerically from X = 0 (DOP853, rtol 1e-11), the
+        independent check (the two agree to about 1e-11 relative; tested).
 
     Raises
     ------
     InputError
-        v >= 0 (the formulas are for the right-moving pulse; its mirror image has -v) or c2 <= 0.
+        v >= 0 (the formulas are for the right-moving pulse; its mirror image has -v), c2 <= 0, or an
+        unknown ``method``.
     """
-    from scipy.integrate import solve_ivp  # lazy: only the inner solution needs the ODE solver
-
     p = _params(params)
     if not (v < 0 and c2 > 0):
         raise InputError(f"the inner solution is for a right-moving pulse: need v < 0 and c2 > 0, got v={v:g}, "
                          f"c2={c2:g}")
+    if method not in ("closed", "ode"):
+        raise InputError(f"method={method!r} is not a way to the inner solution (closed, ode)")
     A, zeta1 = p["B"] - p["c"] ** 2, p["zeta1"]
     delta = p["D"] / abs(v)
     c3 = p["R"] * math.sqrt(c2) / (delta * math.sqrt(2.0 * math.pi))
     X = np.asarray(X, dtype=float)
+    eps0 = -1.0 + c2 * X
+    rho0 = c3 * np.exp(-0.5 * c2 * X * X)
+    if method == "closed":
+        Yc = math.sqrt(c2) * X
+        eps1, eps2, w1, w2, deps1, deps2, d2eps1, d2eps2, int1, int2 = (
+            np.broadcast_to(np.asarray(f, dtype=float), X.shape) for f in _closed_forms()(
+                Yc, np.exp(-0.5 * Yc * Yc), erf(Yc / math.sqrt(2.0)), erf(Yc), c2, c3, A, zeta1, v))
+        integral = np.array([-X + 0.5 * c2 * X * X, int1, int2])
+    else:
+        eps1, eps2, deps2, w1, w2, integral = _integrate(X, c2, c3, v, A, zeta1)
+        deps1 = (-(A * eps0 + zeta1 * rho0) + zeta1 * c3 - A) / v
+        drho0 = -c2 * X * rho0
+        drho1 = rho0 * (-c2 * X * w1 - eps1)
+        d2eps1 = -(A * c2 + zeta1 * drho0) / v
+        d2eps2 = eps0 - (A * deps1 + zeta1 * drho1) / v
+    return Inner(X=X, eps0=eps0, eps1=eps1, eps2=eps2, rho0=rho0, rho1=rho0 * w1, rho2=rho0 * w2,
+                 deps=np.array([np.full_like(X, c2), deps1, deps2]), d2eps=np.array([np.zeros_like(X), d2eps1,
+                                                                                       d2eps2]),
+                 integral=integral, delta=delta, c3=c3)
+
+
+def _integrate(X, c2, c3, v, A, zeta1):
+    """The hierarchy integrated from X = 0 to each point (both directions): eps1, eps2, eps2', w1, w2, int eps_n."""
+    from scipy.integrate import solve_ivp  # lazy: only the "ode" inner solution needs the ODE solver
+
     Y = np.zeros((8, X.size))
     for sign in (1.0, -1.0):
         sel = np.where(sign * X > 0)[0]
@@ -153,60 +263,15 @@ def inner(X, c2: float, v: float, params: dict | None = None) -> Inner:
         if not sol.success:
             raise InputError(f"the inner solution did not integrate at c2={c2:g}, v={v:g}: {sol.message}")
         Y[:, order] = sol.y
-    eps0 = -1.0 + c2 * X
-    rho0 = c3 * np.exp(-0.5 * c2 * X * X)
-    eps1, eps2, deps2, w1, w2 = Y[:5]
-    deps1 = (-(A * eps0 + zeta1 * rho0) + zeta1 * c3 - A) / v
-    drho0 = -c2 * X * rho0
-    drho1 = rho0 * (-c2 * X * w1 - eps1)
-    d2eps1 = -(A * c2 + zeta1 * drho0) / v
-    d2eps2 = eps0 - (A * deps1 + zeta1 * drho1) / v
-    return Inner(X=X, eps0=eps0, eps1=eps1, eps2=eps2, rho0=rho0, rho1=rho0 * w1, rho2=rho0 * w2,
-                 deps=np.array([np.full_like(X, c2), deps1, deps2]), d2eps=np.array([np.zeros_like(X), d2eps1,
-                                                                                       d2eps2]),
-                 integral=Y[5:8], delta=delta, c3=c3)
+    return (*Y[:5], Y[5:8])
 
 
-def printed_inner(xi, c2: float, v: float, params: dict | None = None) -> dict:
-    """The paper's printed inner solutions (its appendix) eps0, rho0, eps1, rho1, eps2 at the points ``xi``.
-
-    Transcribed as printed, with its ``b`` read as B - c^2; its ``xi`` enters only through ``xi v / D``, so
-    these are functions of X = xi |v| / D, to compare with :func:`inner` at the same X.
-    """
-    p = _params(params)
-    B, b, zeta1, D, R = p["B"], p["B"] - p["c"] ** 2, p["zeta1"], p["D"], p["R"]
-    xi = np.asarray(xi, dtype=float)
-    s = math.sqrt(c2 * v * v / D ** 2)
-    G = np.exp(-c2 * xi ** 2 * v ** 2 / (2 * D ** 2))
-    q = math.sqrt(c2) * xi * v / (math.sqrt(2) * D)
-    sq2pi = math.sqrt(2 * math.pi)
-    eps0 = -1 - c2 * v / D * xi
-    rho0 = R * s * G / sq2pi
-    eps1 = (-(b * c2 * xi ** 2 * v ** 2 / D ** 2 - zeta1 * R * s * erf(q) / math.sqrt(c2)) / (2 * v)
-            - zeta1 * xi * R * s / (sq2pi * D))
-    rho1 = (G * (-sq2pi * b * c2 * xi ** 3 * R * v ** 3 * s / (3 * D) - c2 * zeta1 * xi ** 2 * R ** 2 * v ** 4 / D ** 2
-                 + 2 * zeta1 * R ** 2 * v ** 2 * G + sq2pi * math.sqrt(c2) * zeta1 * xi * R ** 2 * v ** 3 * erf(q) / D)
-            / (4 * math.pi * D ** 2 * v) - zeta1 * R ** 2 * v * G / (2 * math.pi * D ** 2))
-    eps2 = (-B ** 2 * c2 * xi ** 3 * v / (6 * D ** 3)
-            + B * zeta1 * xi * R * s * erf(q) / (2 * math.sqrt(c2) * D * v)
-            + B * zeta1 * xi ** 2 * R * s * G / (6 * sq2pi * D ** 2)
-            - B * zeta1 * xi ** 2 * R * s / (2 * sq2pi * D ** 2)
-            + 2 * math.sqrt(2 / math.pi) * B * zeta1 * R * s * G / (3 * c2 * v ** 2)
-            - 2 * math.sqrt(2 / math.pi) * B * zeta1 * R * s / (3 * c2 * v ** 2)
-            - c2 * xi ** 3 * v ** 3 / (6 * D ** 3)
-            - zeta1 ** 2 * R ** 2 * G * erf(q) / (2 * sq2pi * math.sqrt(c2) * D ** 2)
-            + zeta1 ** 2 * R ** 2 * erf(math.sqrt(c2) * xi * v / D) / (2 * math.sqrt(math.pi) * math.sqrt(c2) * D ** 2)
-            - 3 * zeta1 ** 2 * R ** 2 * erf(q) / (4 * sq2pi * math.sqrt(c2) * D ** 2)
-            + zeta1 ** 2 * xi * R ** 2 * v * G / (4 * math.pi * D ** 3)
-            - xi ** 2 * v ** 2 / (2 * D ** 2))
-    return {"eps0": eps0, "rho0": rho0, "eps1": eps1, "rho1": rho1, "eps2": eps2}
-
-
-def conditions(constants, params: dict | None = None, order: int = 2) -> np.ndarray:
+def conditions(constants, params: dict | None = None, order: int = 2, *, weight2: float = 1.0) -> np.ndarray:
     """The six matching conditions (zero when satisfied) at ``constants`` = (c2, v, eps_min, xi_min, eps_max, xi_max).
 
     1-2: inner eps = outer eps at -xi_min and xi_max; 3-4: the same for eps'; 5: eps'' at xi_max;
-    6: ``int eps dxi`` over the line (inner part plus the two exponential tails).
+    6: ``int eps dxi`` over the line (inner part plus the two exponential tails). ``weight2`` multiplies the
+    second-order terms (order 2 only): from 0 (the first-order conditions) to 1, a homotopy between the orders.
     """
     p = _params(params)
     c2, v, e_min, x_min, e_max, x_max = (float(z) for z in constants)
@@ -216,6 +281,7 @@ def conditions(constants, params: dict | None = None, order: int = 2) -> np.ndar
     d = sol.delta
     w = np.array([d ** n for n in range(3)])
     w[order + 1:] = 0.0
+    w[2] *= weight2
     eps = w @ np.array([sol.eps0, sol.eps1, sol.eps2])
     deps = (w @ sol.deps) / d
     d2eps = (w @ sol.d2eps) / d ** 2
@@ -352,6 +418,104 @@ def speed_curve(name: str, values, params: dict | None = None, *, start=None, or
             return out + [None] * (len(values) - len(out))
         out.append(f)
     return out
+
+
+@dataclass
+class OrderHomotopy:
+    """The solutions of the conditions with the second-order terms weighted by s (``conditions(..., weight2=s)``),
+    followed from the first-order solution (s = 0) by pseudo-arclength continuation.
+
+    Attributes
+    ----------
+    s : ndarray
+        The weight at each point of the branch.
+    constants : ndarray, shape (len(s), 6)
+        The constants there, in the order of :data:`CONSTANTS`.
+    fold : float or None
+        The largest s of the branch where it turns back (None when it reaches s = 1 first).
+    fold_constants : dict or None
+        The constants at the fold (interpolated).
+    second_order : BoundaryLayerFit or None
+        The second-order solution (s = 1) when the branch reaches it.
+    """
+
+    s: np.ndarray
+    constants: np.ndarray
+    fold: float | None
+    fold_constants: dict | None
+    second_order: BoundaryLayerFit | None
+
+
+def order_homotopy(params: dict | None = None, *, start=None, ds: float = 0.02,
+                   max_steps: int = 400) -> OrderHomotopy:
+    """Follow the first-order solution (:func:`solve` from ``start``, or :func:`fit` from the paper's constants)
+    as the second-order terms are switched on, s from 0 to 1. The branch either reaches s = 1 (a second-order
+    solution, polished by :func:`solve`) or turns back at a fold s* < 1, past which (near it) there is none.
+
+    Pseudo-arclength continuation in (constants, s): tangent the null vector of the finite-difference Jacobian,
+    corrector Powell's hybrid method on the conditions and the arclength equation; steps halved on failure [3]_.
+    The fold is found again in steps of 1e-3 and placed by a parabola in arclength through three points. It
+    stops at s = 1, a fold followed by 0.05 of decrease in s, ``max_steps``, or an inadmissible point.
+
+    References
+    ----------
+    .. [3] H. B. Keller, "Numerical solution of bifurcation and nonlinear eigenvalue problems", in
+       *Applications of Bifurcation Theory*, Academic Press (1977), 359-384.
+    """
+    from scipy.optimize import root  # lazy: only the solvers need scipy.optimize
+
+    first = fit(params, order=1) if start is None else solve(params, start=start, order=1)
+    if first is None or not first.success:
+        raise InputError("no first-order solution to start the homotopy from: give start= near one")
+    z = np.array([first.constants[k] for k in CONSTANTS] + [0.0])
+
+    def F(y):
+        return conditions(y[:6], params, 2, weight2=y[6])
+
+    def tangent(y, prev):
+        f0, J = F(y), np.empty((6, 7))
+        for i in range(7):
+            h = 1e-7 * max(1.0, abs(y[i]))
+            J[:, i] = (F(y + h * np.eye(7)[i]) - f0) / h
+        t = np.linalg.svd(J)[2][-1]
+        return t * (np.sign(t[6]) if prev is None else np.sign(t @ prev))
+
+    path, t, fold, fold_c, done, cap = [z], tangent(z, None), None, None, None, 0.05
+    for _ in range(max_steps):
+        try:
+            sol = root(lambda y: np.append(F(y), (y - z) @ t - ds), z + ds * t, method="hybr",
+                       options={"xtol": 1e-12})
+            ok = sol.success and _admissible(sol.x[:6]) and np.max(np.abs(F(sol.x))) < 1e-9
+        except InputError:  # stepped to v >= 0 or c2 <= 0
+            ok = False
+        if not ok:
+            ds *= 0.5
+            if ds < 1e-6:
+                break
+            continue
+        z_new, t_new = sol.x, tangent(sol.x, t)
+        if z_new[6] >= 1.0 > z[6]:  # crossed s = 1: polish there
+            frac = (1.0 - z[6]) / (z_new[6] - z[6])
+            done = solve(params, start=(z + frac * (z_new - z))[:6], order=2)
+            path.append(z_new)
+            break
+        if fold is None and t_new[6] < 0 <= t[6] and cap > 1e-3:  # s turned back: again in steps of 1e-3
+            ds = cap = 1e-3
+            continue
+        if fold is None and t_new[6] < 0 <= t[6]:  # the fold, by a parabola through 3 points
+            a, b, c = path[-2] if len(path) > 1 else z, z, z_new
+            arc = np.cumsum([0.0, np.linalg.norm(b - a), np.linalg.norm(c - b)])
+            k = np.polyfit(arc, [a[6], b[6], c[6]], 2)
+            m = float(np.clip(-k[1] / (2 * k[0]), 0.0, arc[2]))
+            fold = float(np.polyval(k, m))
+            fold_c = dict(zip(CONSTANTS, (float(np.interp(m, arc, [a[i], b[i], c[i]])) for i in range(6))))
+            cap = 0.05
+        path.append(z_new)
+        z, t, ds = z_new, t_new, min(1.3 * ds, cap)
+        if fold is not None and z[6] < fold - 0.05:
+            break
+    P = np.array(path)
+    return OrderHomotopy(P[:, 6], P[:, :6], fold, fold_c, done)
 
 
 def profile(constants: dict, params: dict | None = None, xi=None, order: int = 2) -> dict:
