@@ -319,7 +319,9 @@ def _travelling(p) -> bool:
             and abs(p["speed"]) > 1e-2)
 
 
-def figures(red: dict | None, pde_data: dict | None, folder: str, onset: dict | None = None) -> list[str]:
+def figures(red: dict | None, pde_data: dict | None, folder: str, onset: dict | None = None,
+            more: dict | None = None) -> list[str]:
+    """The three figures; ``more`` adds ``bench_pulses_fine.py``'s files (``single``, ``onset_fine``) if given."""
     from stchaos.plots.backend import pyplot
 
     plt = pyplot()
@@ -353,6 +355,13 @@ def figures(red: dict | None, pde_data: dict | None, folder: str, onset: dict | 
                     ms=6, ls="none", label=f"{label}, seed {seed}")
             ax.plot([p["zeta1"] for p in rest], [0.0] * len(rest), marker, color=colour, mfc=face, ms=6,
                     ls="none", alpha=0.5)
+    extra = {"single": ("D", "tab:blue", "PDE, one pulse in L = 10 (from one bump)"),
+             "onset_fine": ("P", "k", r"PDE, n = 256, 4th order, $\zeta_1$ swept up and down")}
+    for key, (marker, colour, label) in extra.items():
+        mov = [p for p in ((more or {}).get(key) or {}).get("points", []) if _travelling(p)]
+        if mov:
+            ax.plot([p["zeta1"] for p in mov], [abs(p["speed"]) for p in mov], marker, color=colour, mfc="none",
+                    ms=5, ls="none", label=label)
     if red is not None:
         zl = next(r for r in red["translation_onset"] if r["B"] == 5.0)["zeta1_linear_grid"]
         ax.axvline(zl, color="0.4", lw=0.8, ls="-.", label="homogeneous state unstable above (PDE grid, n = 128)")
@@ -594,7 +603,8 @@ def main(argv=None) -> None:
         pde_onset(onset_path)
     if args.part in ("bl2", "all"):
         boundary_layer_second_order(os.path.join(args.data, "pulses_bl2.json"), starts=args.starts)
-    for name in figures(_load(red_path), _load(pde_path), args.figures, _load(onset_path)):
+    more = {key: _load(os.path.join(args.data, f"pulses_{key}.json")) for key in ("single", "onset_fine")}
+    for name in figures(_load(red_path), _load(pde_path), args.figures, _load(onset_path), more):
         print("wrote", name, flush=True)
 
 
