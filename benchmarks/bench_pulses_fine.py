@@ -2,6 +2,7 @@
 
     nice -n 10 .venv/bin/python benchmarks/bench_pulses_fine.py --part single   # ~1 core-minute
     nice -n 10 .venv/bin/python benchmarks/bench_pulses_fine.py --part onset    # ~20 core-minutes
+    nice -n 10 .venv/bin/python benchmarks/bench_pulses_fine.py --part bl-physics   # ~8 core-minutes
 
 Same model and parameters as ``bench_pulses.py`` (the ``simplified`` scene at
 the translation reduction's k = 1, D = 0.5, zeta2 = 0.2, alpha = 0.2, c = 0;
@@ -23,6 +24,15 @@ L = 10), and the same measurement (``bench_pulses.pde_point``).
   (continued, with the same perturbation) to the first travelling pulse and
   two steps beyond, then down from there to the first homogeneous point;
   t = 150 per point. The linear threshold of the fine grid is computed beside.
+* ``bl-physics`` writes ``docs/data/pulses_bl_physics.json``: the PDE with
+  exactly the boundary layer's physics, i.e. the same scene with
+  ``saturation=false`` (active stress zeta1 rho) and ``turnover=false`` (the
+  myosin conserved: all of it, R = r L = 10, can gather in one pulse), from
+  the one bump, at zeta1 = 5-7.5 (B = 5) on n = 256, 512 and 1024 (fourth
+  order, dt = 2.5e-4 x 256 / n, t = 40), beside the first-order boundary
+  layer at the measured myosin per pulse. So the gap between the boundary
+  layer and the full PDE can be split into what the reduction leaves out of
+  the physics and what its expansion gets wrong.
 """
 
 from __future__ import annotations
@@ -114,9 +124,31 @@ def onset(path: str, *, t_total=150.0, perturbation=1e-3, step=0.25) -> dict:
     return data
 
 
+def bl_physics(path: str, *, zeta1s=(5.0, 5.5, 6.0, 6.5, 7.0, 7.5), grids=(256, 512, 1024), t_total=40.0) -> dict:
+    from stchaos import provenance
+
+    data = {"provenance": provenance.record(), "bump": BUMP,
+            "settings": {"t_total": t_total, "t_window": 10.0, "B": 5.0, "saturation": False, "turnover": False,
+                         "order": 4, "dt": "2.5e-4 * 256 / n"}, "points": []}
+    t0 = time.perf_counter()
+    for z in zeta1s:
+        for n in grids:
+            params = {**bp.TRANSLATION, "n": n, "order": 4, "length": 10.0, "B": 5.0, "zeta1": float(z),
+                      "saturation": False, "turnover": False}
+            out, _ = bp.pde_point(params, bump_state(n, 10.0), t_total=t_total, t_window=10.0, dt=2.5e-4 * 256 / n,
+                                  seed=0, tag=f"bl-physics n={n}")
+            data["points"].append(out)
+            bp._write(path, data)
+    data["boundary_layer"] = bp.boundary_layer_at(data["points"], bp._load(os.path.join(bp.DATA,
+                                                                                     "pulses_reductions.json")))
+    data["wall_s"] = time.perf_counter() - t0
+    bp._write(path, data)
+    return data
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--part", choices=("single", "onset"), required=True)
+    ap.add_argument("--part", choices=("single", "onset", "bl-physics"), required=True)
     ap.add_argument("--data", default=bp.DATA, help="folder of the JSON files (default docs/data)")
     args = ap.parse_args(argv)
     from stchaos import provenance
@@ -124,8 +156,10 @@ def main(argv=None) -> None:
     provenance.set_command(["benchmarks/bench_pulses_fine.py", *(argv if argv is not None else sys.argv[1:])])
     if args.part == "single":
         single(os.path.join(args.data, "pulses_single.json"))
-    else:
+    elif args.part == "onset":
         onset(os.path.join(args.data, "pulses_onset_fine.json"))
+    else:
+        bl_physics(os.path.join(args.data, "pulses_bl_physics.json"))
 
 
 if __name__ == "__main__":
