@@ -137,6 +137,7 @@ def bl_physics(path: str, *, zeta1s=(5.0, 5.5, 6.0, 6.5, 7.0, 7.5), grids=(256, 
                       "saturation": False, "turnover": False}
             out, _ = bp.pde_point(params, bump_state(n, 10.0), t_total=t_total, t_window=10.0, dt=2.5e-4 * 256 / n,
                                   seed=0, tag=f"bl-physics n={n}")
+            out.pop("profile", None)  # 2 x 1024 floats per point: the speeds and peaks are what is compared
             data["points"].append(out)
             bp._write(path, data)
     data["boundary_layer"] = bp.boundary_layer_at(data["points"], bp._load(os.path.join(bp.DATA,
