@@ -41,6 +41,7 @@ paper's xi = x + v t, so the lab speed is -v): the figures compare magnitudes.
 from __future__ import annotations
 
 import argparse
+import glob
 import json
 import math
 import os
@@ -389,6 +390,15 @@ def figures(red: dict | None, pde_data: dict | None, folder: str, onset: dict | 
     if ups:
         ax.plot([5.0] * len(ups), ups, "^", color="tab:orange", ms=7, ls="none",
                 label=r"PDE, B = 5: first travelling point, $\zeta_1$ swept up")
+    fine = (more or {}).get("onset_fine_all") or []
+    for tag, marker, label in (("down", "v", r"PDE, n = 256, 4th order: lowest pulse ($\zeta_1$ swept down)"),
+                               ("up", "^", r"PDE, n = 256, 4th order: first pulse ($\zeta_1$ swept up)")):
+        mov = {}  # B -> the lowest zeta1 of a travelling point of that sweep
+        for p in fine:
+            if p["sweep"] == tag and _travelling(p):
+                mov[p["B"]] = min(mov.get(p["B"], math.inf), p["zeta1"])
+        if mov:
+            ax.plot(list(mov), list(mov.values()), marker, color="k", mfc="none", ms=8, ls="none", label=label)
     ax.set_xlabel("B")
     ax.set_ylabel(r"$\zeta_1$ at onset")
     ax.set_title(r"Onset of the travelling pulse (k = 1, D = 0.5, $\zeta_2 = \alpha = 0.2$, c = 0)", fontsize=9)
@@ -604,6 +614,8 @@ def main(argv=None) -> None:
     if args.part in ("bl2", "all"):
         boundary_layer_second_order(os.path.join(args.data, "pulses_bl2.json"), starts=args.starts)
     more = {key: _load(os.path.join(args.data, f"pulses_{key}.json")) for key in ("single", "onset_fine")}
+    more["onset_fine_all"] = [p for f in sorted(glob.glob(os.path.join(args.data, "pulses_onset_fine*.json")))
+                              for p in _load(f)["points"]]
     for name in figures(_load(red_path), _load(pde_path), args.figures, _load(onset_path), more):
         print("wrote", name, flush=True)
 

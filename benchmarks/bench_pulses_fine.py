@@ -2,6 +2,7 @@
 
     nice -n 10 .venv/bin/python benchmarks/bench_pulses_fine.py --part single   # ~1 core-minute
     nice -n 10 .venv/bin/python benchmarks/bench_pulses_fine.py --part onset    # ~20 core-minutes
+    nice -n 10 .venv/bin/python benchmarks/bench_pulses_fine.py --part onset --B 7.5 --step 0.5
     nice -n 10 .venv/bin/python benchmarks/bench_pulses_fine.py --part bl-physics   # ~8 core-minutes
 
 Same model and parameters as ``bench_pulses.py`` (the ``simplified`` scene at
@@ -24,6 +25,8 @@ L = 10), and the same measurement (``bench_pulses.pde_point``).
   (continued, with the same perturbation) to the first travelling pulse and
   two steps beyond, then down from there to the first homogeneous point;
   t = 150 per point. The linear threshold of the fine grid is computed beside.
+  ``--B 7.5`` (or another B; ``--step``) writes ``pulses_onset_fine_B7.5.json``
+  from 1.5 below that B's threshold, without the profiles.
 * ``bl-physics`` writes ``docs/data/pulses_bl_physics.json``: the PDE with
   exactly the boundary layer's physics, i.e. the same scene with
   ``saturation=false`` (active stress zeta1 rho) and ``turnover=false`` (the
@@ -38,6 +41,7 @@ L = 10), and the same measurement (``bench_pulses.pde_point``).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -85,28 +89,33 @@ def single(path: str, *, t_total=100.0, perturbation=1e-3) -> dict:
     return data
 
 
-def onset(path: str, *, t_total=150.0, perturbation=1e-3, step=0.25) -> dict:
+def onset(path: str, *, B=5.0, t_total=150.0, perturbation=1e-3, step=0.25) -> dict:
+    """The sweeps up and down at one B (at B = 5 from zeta1 = 10, else from 1.5 below the linear threshold)."""
     from stchaos import provenance
 
-    lin = bp.linear_threshold(5.0, bp.FINE)
+    lin = bp.linear_threshold(B, bp.FINE)
     data = {"provenance": provenance.record(), "linear_threshold_fine_grid": lin,
             "settings": {"t_total": t_total, "t_window": 10.0, "perturbation": perturbation, "step": step,
-                         "B": 5.0, "grid": bp.FINE, "dt": 5e-4}, "points": []}
-    rng = np.random.default_rng(5000)
+                         "B": B, "grid": bp.FINE, "dt": 5e-4}, "points": []}
+    rng = np.random.default_rng(5000 + int(10 * B) - 50)  # 5000 at B = 5, as first run
     t0 = time.perf_counter()
-    params = {**bp.TRANSLATION, **bp.FINE, "B": 5.0}
+    params = {**bp.TRANSLATION, **bp.FINE, "B": B}
+    keep_profiles = B == 5.0  # the B = 5 file was written with them; the others leave them out (size)
 
     def run(z, state, tag):
         start = None if state is None else bp.perturb(state, perturbation, rng)
         out, last = bp.pde_point({**params, "zeta1": float(z)}, start, t_total=t_total, t_window=10.0, dt=5e-4,
                                  seed=0, tag=tag)
         out["zeta1_linear_grid"] = lin["zeta1"]
+        if not keep_profiles:
+            out.pop("profile", None)
         data["points"].append(out)
         bp._write(path, data)
         return out, last
 
-    z, state, beyond = 10.0, None, None
-    while z <= 14.0 and (beyond is None or z <= beyond):
+    z = 10.0 if B == 5.0 else math.floor(2 * (lin["zeta1"] - 1.5)) / 2
+    top, state, beyond = z + 4.0, None, None
+    while z <= top and (beyond is None or z <= beyond):
         out, state = run(z, state, "up")
         if state is None:
             break
@@ -114,7 +123,7 @@ def onset(path: str, *, t_total=150.0, perturbation=1e-3, step=0.25) -> dict:
             beyond = z + 2 * step
         z += step
     z -= step
-    while state is not None and z > 6.0:
+    while state is not None and z > 2.0:
         z -= step
         out, state = run(z, state, "down")
         if state is None or out.get("contrast_end", 0.0) < 1e-3:
@@ -151,6 +160,8 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--part", choices=("single", "onset", "bl-physics"), required=True)
     ap.add_argument("--data", default=bp.DATA, help="folder of the JSON files (default docs/data)")
+    ap.add_argument("--B", type=float, default=5.0, help="B of part onset (default 5)")
+    ap.add_argument("--step", type=float, default=0.25, help="step in zeta1 of part onset (default 0.25)")
     args = ap.parse_args(argv)
     from stchaos import provenance
 
@@ -158,7 +169,8 @@ def main(argv=None) -> None:
     if args.part == "single":
         single(os.path.join(args.data, "pulses_single.json"))
     elif args.part == "onset":
-        onset(os.path.join(args.data, "pulses_onset_fine.json"))
+        name = "pulses_onset_fine.json" if args.B == 5.0 else f"pulses_onset_fine_B{args.B:g}.json"
+        onset(os.path.join(args.data, name), B=args.B, step=args.step)
     else:
         bl_physics(os.path.join(args.data, "pulses_bl_physics.json"))
 
