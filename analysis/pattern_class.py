@@ -465,6 +465,13 @@ def linear_growth_floor(t_align: float, t_average: float) -> float:
     return math.log((t_align + t_average) / t_align) / t_average
 
 
+def beyond_bar(exponent: float, stderr: float, t_align: float, t_average: float,
+               thresholds: Thresholds = THRESHOLDS) -> bool:
+    """Whether a largest exponent lies beyond ``lyapunov_sigmas`` standard errors and the linear-growth floor."""
+    return bool(exponent > thresholds.lyapunov_sigmas * stderr
+                and exponent > linear_growth_floor(t_align, t_average))
+
+
 def lyapunov_verdict(exponent: float, stderr: float, t_align: float, t_average: float,
                      thresholds: Thresholds = THRESHOLDS, trustworthy: bool | None = None,
                      reasons=()) -> tuple[bool, str]:
@@ -482,7 +489,7 @@ def lyapunov_verdict(exponent: float, stderr: float, t_align: float, t_average: 
         text += "; error bar not trustworthy: " + ("; ".join(reasons) if reasons else "see the diagnostics")
     elif trustworthy is None:
         text += "; error bar not checked by convergence diagnostics"
-    return bool(exponent > bar and exponent > floor and trustworthy is not False), text
+    return beyond_bar(exponent, stderr, t_align, t_average, thresholds) and trustworthy is not False, text
 
 
 def needs_spectrum(features: PatternFeatures, thresholds: Thresholds = THRESHOLDS) -> bool:
@@ -553,8 +560,8 @@ def classify(features: PatternFeatures | None, *, failure: str | None = None, ly
         if chaotic:
             return Classification("chaotic", 4, f"{lyap_text}; {shape}", notes)
         if lyapunov["exponent"] > 0:
-            beyond = (lyapunov["exponent"] > th.lyapunov_sigmas * lyapunov["stderr"]
-                      and lyapunov["exponent"] > linear_growth_floor(lyapunov["t_align"], lyapunov["t_average"]))
+            beyond = beyond_bar(lyapunov["exponent"], lyapunov["stderr"], lyapunov["t_align"], lyapunov["t_average"],
+                                th)
             why = ("beyond its error bar and the floor, but the error bar is not trustworthy" if beyond
                    else "not beyond its error bar and the floor")
             notes.append(f"lambda1 is positive, {why}: {lyap_text}")

@@ -47,17 +47,16 @@ def parse(argv=None):
 
 def candidates(summary: dict) -> list:
     """The seeds with lambda1 beyond two errors and the floor that the rule left undecided (not chaotic)."""
-    from analysis.pattern_class import THRESHOLDS, linear_growth_floor
+    from analysis.pattern_class import beyond_bar
 
     num = summary["numerics"]
-    floor = linear_growth_floor(num["t_align"], num["t_spectrum"])
     out = []
     for cell in summary["cells"]:
         for s in cell["seeds"]:
             lam, err = s.get("lambda1"), s.get("lambda1_stderr")
             if lam is None or err is None or s["phase"] == "chaotic":
                 continue
-            if lam > THRESHOLDS.lyapunov_sigmas * err and lam > floor:
+            if beyond_bar(lam, err, num["t_align"], num["t_spectrum"]):
                 out.append({"values": cell["values"], "seed": s["seed"], "phase": s["phase"], "lambda1": lam,
                             "lambda1_stderr": err, "reason": s["reason"]})
     return sorted(out, key=lambda c: -c["lambda1"])  # the likeliest chaos first

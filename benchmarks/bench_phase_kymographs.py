@@ -9,7 +9,10 @@ seed and run length; no spectrum) and drawn over the classified window
 (t = 40-50 catch, 50-60 slip). The panel's title is the class the campaign
 stored for that seed (``docs/data/phase_diagram_{name}.json``), so the
 picture shows what each class of the diagram looks like, and the reason the
-rule gave is printed beside it. A run takes seconds (4 s on a quiet core).
+rule gave is printed beside it; ``docs/data/phase_kymographs_{name}.json``
+records each panel's stored class beside the class of the rerun (without
+a spectrum, so a time-dependent state may differ only in its chaos
+verdict). A run takes seconds (4 s on a quiet core).
 """
 
 from __future__ import annotations
@@ -83,6 +86,7 @@ def main(argv=None) -> int:
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.4 * nrow), squeeze=False)
     for ax in axes.flat[len(cells):]:
         ax.axis("off")
+    panels = []
     for ax, (z, b, s) in zip(axes.flat, cells):
         t0 = time.perf_counter()
         stored = stored_seed(summary, z, b, int(s))
@@ -109,6 +113,8 @@ def main(argv=None) -> int:
         ax.set_title(title, fontsize=8)
         ax.set_xlabel("x")
         ax.set_ylabel("t")
+        panels.append({"zeta1": z, "B": b, "seed": int(s), "stored_phase": stored["phase"], "rerun_phase": res.phase,
+                       "rerun_reason": res.reason, "wall_s": time.perf_counter() - t0})
         print(f"{name} zeta1={z:g} B={b:g} seed={int(s)}: stored {stored['phase']}; rerun {res.phase} "
               f"({time.perf_counter() - t0:.1f} s): {stored['reason'][:160]}", file=sys.stderr)
     fig.suptitle(f"{name} bond: myosin density over the classified window (n = 256, order 4, "
@@ -117,7 +123,12 @@ def main(argv=None) -> int:
     path = Path(args.figure_dir) / f"phase_kymographs_{name}.png"
     fig.savefig(path, dpi=100)
     plt.close(fig)
-    print(f"wrote {path}", file=sys.stderr)
+    from stchaos.run.campaign import write_summary
+
+    record = Path(args.data_dir) / f"phase_kymographs_{name}.json"
+    write_summary(record, {"diagram": name, "figure": paper.shown(path), "panels": panels,
+                           "all_reproduced": all(p["stored_phase"] == p["rerun_phase"] for p in panels)})
+    print(f"wrote {path} and {record}", file=sys.stderr)
     return 0
 
 

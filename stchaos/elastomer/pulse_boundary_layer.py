@@ -67,7 +67,8 @@ PAPER = {"v": -5.3, "c2": 8.03, "eps_min": -3.61, "xi_min": 0.26, "eps_max": 2.7
 CONSTANTS = ("c2", "v", "eps_min", "xi_min", "eps_max", "xi_max")
 
 
-def _params(params: dict | None) -> dict:
+def resolved_parameters(params: dict | None) -> dict:
+    """:data:`PARAMETERS` with the overrides ``params`` (floats); InputError for an unknown name, D or R <= 0."""
     p = dict(PARAMETERS)
     for key, value in (params or {}).items():
         if key not in PARAMETERS:
@@ -208,8 +209,8 @@ def inner(X, c2: float, v: float, params: dict | None = None, *, method: str = "
     method : {"closed", "ode"}
         "closed": the closed forms, derived once per process by sympy (integration by parts in the ring of
         polynomials in X, exp(-c2 X^2 / 2), erf(sqrt(c2 / 2) X) and erf(sqrt(c2) X)), evaluated in NumPy:
-        microseconds a call. "ode": the hierarchy integrated numerically from X = 0 (DOP853, rtol 1e-11), the
-        independent check (the two agree to about 1e-11 relative; tested).
+        about 0.4 ms a call. "ode": the hierarchy integrated numerically from X = 0 (DOP853, rtol 1e-11), the
+        independent check (the two agree to 1e-9 relative on |X| <= 2, tested; 1e-11 measured).
 
     Raises
     ------
@@ -217,7 +218,7 @@ def inner(X, c2: float, v: float, params: dict | None = None, *, method: str = "
         v >= 0 (the formulas are for the right-moving pulse; its mirror image has -v), c2 <= 0, or an
         unknown ``method``.
     """
-    p = _params(params)
+    p = resolved_parameters(params)
     if not (v < 0 and c2 > 0):
         raise InputError(f"the inner solution is for a right-moving pulse: need v < 0 and c2 > 0, got v={v:g}, "
                          f"c2={c2:g}")
@@ -273,7 +274,7 @@ def conditions(constants, params: dict | None = None, order: int = 2, *, weight2
     6: ``int eps dxi`` over the line (inner part plus the two exponential tails). ``weight2`` multiplies the
     second-order terms (order 2 only): from 0 (the first-order conditions) to 1, a homotopy between the orders.
     """
-    p = _params(params)
+    p = resolved_parameters(params)
     c2, v, e_min, x_min, e_max, x_max = (float(z) for z in constants)
     A = p["B"] - p["c"] ** 2
     lam1, lam2 = decay_rates(v, A)
@@ -338,7 +339,7 @@ def fit(params: dict | None = None, *, start=None, order: int = 2) -> BoundaryLa
     res = least_squares(conditions, x0, bounds=(lower, upper), args=(params, order), xtol=1e-14, ftol=1e-14,
                         gtol=1e-14, max_nfev=2000)
     consts = dict(zip(CONSTANTS, (float(z) for z in res.x)))
-    p = _params(params)
+    p = resolved_parameters(params)
     X = np.linspace(-consts["xi_min"], consts["xi_max"], 201) * abs(consts["v"]) / p["D"]
     sol = inner(X, consts["c2"], consts["v"], params)
     return BoundaryLayerFit(consts, res.fun, float(res.cost), bool(res.success and np.max(np.abs(res.fun)) < 1e-6),
@@ -370,7 +371,7 @@ def solve(params: dict | None = None, *, start, order: int = 1) -> BoundaryLayer
     if not np.max(np.abs(res)) < 1e-9:
         return None
     consts = dict(zip(CONSTANTS, (float(z) for z in sol.x)))
-    p = _params(params)
+    p = resolved_parameters(params)
     X = np.linspace(-consts["xi_min"], consts["xi_max"], 201) * abs(consts["v"]) / p["D"]
     rho = inner(X, consts["c2"], consts["v"], params).rho(order)
     return BoundaryLayerFit(consts, res, float(0.5 * res @ res), True, float(np.max(rho)))
@@ -486,6 +487,7 @@ def order_homotopy(params: dict | None = None, *, start=None, ds: float = 0.02,
             sol = root(lambda y: np.append(F(y), (y - z) @ t - ds), z + ds * t, method="hybr",
                        options={"xtol": 1e-12})
             ok = sol.success and _admissible(sol.x[:6]) and np.max(np.abs(F(sol.x))) < 1e-9
+            t_new = tangent(sol.x, t) if ok else None  # its differences may step across v = 0 or c2 = 0 too
         except InputError:  # stepped to v >= 0 or c2 <= 0
             ok = False
         if not ok:
@@ -493,7 +495,7 @@ def order_homotopy(params: dict | None = None, *, start=None, ds: float = 0.02,
             if ds < 1e-6:
                 break
             continue
-        z_new, t_new = sol.x, tangent(sol.x, t)
+        z_new = sol.x
         if z_new[6] >= 1.0 > z[6]:  # crossed s = 1: polish there
             frac = (1.0 - z[6]) / (z_new[6] - z[6])
             done = solve(params, start=(z + frac * (z_new - z))[:6], order=2)
@@ -521,7 +523,7 @@ def order_homotopy(params: dict | None = None, *, start=None, ds: float = 0.02,
 def profile(constants: dict, params: dict | None = None, xi=None, order: int = 2) -> dict:
     """The matched strain and density on ``xi`` (default: 801 points on [-3, 3]): inner between -xi_min and
     xi_max, exponential tails outside (rho = 0 there). Returns ``xi``, ``eps``, ``rho``."""
-    p = _params(params)
+    p = resolved_parameters(params)
     xi = np.linspace(-3.0, 3.0, 801) if xi is None else np.asarray(xi, dtype=float)
     v = constants["v"]
     lam1, lam2 = decay_rates(v, p["B"] - p["c"] ** 2)

@@ -19,7 +19,7 @@ import math
 import numpy as np
 from scipy.special import erf
 
-from stchaos.elastomer.pulse_boundary_layer import _params
+from stchaos.elastomer.pulse_boundary_layer import resolved_parameters
 
 
 def printed_inner(xi, c2: float, v: float, params: dict | None = None) -> dict:
@@ -28,7 +28,7 @@ def printed_inner(xi, c2: float, v: float, params: dict | None = None) -> dict:
     Transcribed as printed, with its ``b`` read as B - c^2; its ``xi`` enters only through ``xi v / D``, so
     these are functions of X = xi |v| / D, to compare with :func:`inner` at the same X.
     """
-    p = _params(params)
+    p = resolved_parameters(params)
     B, b, zeta1, D, R = p["B"], p["B"] - p["c"] ** 2, p["zeta1"], p["D"], p["R"]
     xi = np.asarray(xi, dtype=float)
     s = math.sqrt(c2 * v * v / D ** 2)
@@ -62,11 +62,11 @@ def printed_rho2(xi, c2: float, v: float, params: dict | None = None, *, as_prin
 
     The printed bracket is ``R G / (24 pi^(3/2) D^4 s) [T1 + ... + T6 - zeta1 R v (-G^2) (P1 + P2 + P3 + P4 +
     P5)]`` with ``G = exp(-c2 xi^2 v^2 / (2 D^2))``, ``s = sqrt(c2 v^2 / D^2)``. As printed it does not solve the
-    O(Delta^2) myosin equation. It equals the derived rho2 (an identity, checked by sympy) after three
+    O(Delta^2) myosin equation. It equals the derived rho2 (to 1e-9 at three parameter sets, tested) after three
     corrections: P3 is a second copy of T6 (dropped); the parenthesis closes after P2, so P4 and P5 stand
     alone; and its factor is ``-zeta1 R v G^2``, not ``-zeta1 R v (-G^2)``.
     """
-    p = _params(params)
+    p = resolved_parameters(params)
     b, zeta1, D, R = p["B"] - p["c"] ** 2, p["zeta1"], p["D"], p["R"]
     xi = np.asarray(xi, dtype=float)
     s = math.sqrt(c2 * v * v / D ** 2)

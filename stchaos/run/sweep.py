@@ -182,10 +182,12 @@ def sweep(target, vary: dict, params: dict | None = None, measure: Measure | str
                 "numerics": {k: v for k, v in numerics.items()}}
     settings = json.loads(json.dumps(settings))  # as it reads back from the file
     grid = {k: _unique([t.values[k] for t in tasks]) for k in vary}
-    try:
-        json.dumps(grid, allow_nan=False)
-    except ValueError:
-        raise InputError(f"vary={vary}: every value must be finite") from None
+    for name, values in grid.items():
+        try:
+            json.dumps(values, allow_nan=False)
+        except (ValueError, TypeError):
+            raise InputError(f"vary {name}={values}: every value must be a finite number, a boolean or a "
+                             "string") from None
     old_settings, finished = storage.read_sweep(out)
     if old_settings is not None and old_settings != settings:
         raise InputError(f"{out} holds a sweep with other settings ({_settings_difference(old_settings, settings)}); "

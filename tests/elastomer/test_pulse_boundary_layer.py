@@ -147,7 +147,7 @@ def test_printed_rho2_is_reproduced_after_three_corrections():
 
 def test_second_order_branch_folds_before_the_second_order():
     """Switching the second-order terms on (weight s) from the first-order solution: the branch turns back at
-    s = 0.954 < 1, so no second-order solution is connected to the first-order one (bench_pulses.py --part bl2)."""
+    s = 0.954 < 1, so no second-order solution is connected to the first-order one (bench_pulses_bl2.py)."""
     h = bl.order_homotopy()
     assert h.second_order is None and h.fold == pytest.approx(0.95373, abs=2e-4)
     assert np.max(h.s) < 0.954 and h.s[-1] < h.fold - 0.04  # it turned back
