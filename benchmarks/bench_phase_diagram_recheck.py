@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/bench_phase_diagram_recheck.py --only catch                 # the catch bond's
     .venv/bin/python benchmarks/bench_phase_diagram_recheck.py --only slip --t-spectrum 2000
+    .venv/bin/python benchmarks/bench_phase_diagram_recheck.py --only catch --t-spectrum 3000 --points 8,1,0 10,8,1
 
 A point of ``bench_phase_diagram_paper.py`` is called chaotic (rule 4) only
 when its largest exponent over T = 200 lies beyond two standard errors and
@@ -16,7 +17,8 @@ command per seed, its file in ``campaign/recheck/``; a finished seed is not
 run again), and writes ``docs/data/phase_diagram_{name}_recheck.json``: for
 each seed the T = 200 and the long-T class, lambda1, its error and the
 reason. The rule is not changed: a seed is called chaotic only if the long
-run passes it.
+run passes it. ``--points`` keeps only the named seeds; a T other than
+1500 names its files and its summary ``..._T<T>``.
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ def parse(argv=None):
     p.add_argument("--minutes", type=float, default=60.0, help="wall time for all the reruns (default 60)")
     p.add_argument("--outdir", default=str(ROOT / "campaign" / "recheck"), help="the reruns' files")
     p.add_argument("--data-dir", default=str(ROOT / "docs" / "data"), help="where the summaries are")
+    p.add_argument("--points", nargs="+", metavar="ZETA1,B,SEED", help="only these seeds of the candidates")
     return p.parse_args(argv)
 
 
@@ -67,7 +70,7 @@ def rerun(args, name: str, cand: dict, seconds: float) -> dict:
     from stchaos.elastomer.phase_diagram import stored_diagram
 
     v = cand["values"]
-    tag = f"{name}_zeta1={v['zeta1']:g}_B={v['B']:g}_seed={cand['seed']}"
+    tag = f"{name}_zeta1={v['zeta1']:g}_B={v['B']:g}_seed={cand['seed']}{_suffix(args)}"
     out = Path(args.outdir) / f"{tag}.h5"
     pargs = paper.parse(["--zeta1", f"{v['zeta1']:g}", "--B", f"{v['B']:g}", "--seeds", str(cand["seed"]),
                          "--t-spectrum", f"{args.t_spectrum:g}", "--workers", "1", "--outdir", args.outdir])
@@ -88,6 +91,17 @@ def rerun(args, name: str, cand: dict, seconds: float) -> dict:
             "chunk": chunk}
 
 
+def _suffix(args) -> str:
+    return "" if args.t_spectrum == 1500.0 else f"_T{args.t_spectrum:g}"
+
+
+def _selected(cands: list, points) -> list:
+    if not points:
+        return cands
+    wanted = {tuple(float(x) for x in p.split(",")) for p in points}
+    return [c for c in cands if (c["values"]["zeta1"], c["values"]["B"], float(c["seed"])) in wanted]
+
+
 def main(argv=None) -> int:
     from stchaos.run.campaign import write_summary
 
@@ -95,7 +109,7 @@ def main(argv=None) -> int:
     name = args.only
     Path(args.outdir).mkdir(parents=True, exist_ok=True)
     summary = json.loads((Path(args.data_dir) / f"phase_diagram_{name}.json").read_text())
-    cands = candidates(summary)
+    cands = _selected(candidates(summary), args.points)
     print(f"{name}: {len(cands)} seeds with lambda1 beyond the bar and the floor, not chaotic", file=sys.stderr)
     deadline = time.perf_counter() + args.minutes * 60
     rows = []
@@ -115,7 +129,7 @@ def main(argv=None) -> int:
                             "n_done": sum(r["long"]["phase"] != "pending" for r in rows), "seeds": rows},
                            "recheck", found)
     result["non_finite_replaced_by_null"] = found
-    path = Path(args.data_dir) / f"phase_diagram_{name}_recheck.json"
+    path = Path(args.data_dir) / f"phase_diagram_{name}_recheck{_suffix(args)}.json"
     write_summary(path, result)
     print(f"wrote {path}", file=sys.stderr)
     return 0
