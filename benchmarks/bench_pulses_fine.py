@@ -26,7 +26,8 @@ L = 10), and the same measurement (``bench_pulses.pde_point``).
   two steps beyond, then down from there to the first homogeneous point;
   t = 150 per point. The linear threshold of the fine grid is computed beside.
   ``--B 7.5`` (or another B; ``--step``) writes ``pulses_onset_fine_B7.5.json``
-  from 1.5 below that B's threshold, without the profiles.
+  from 1.5 below that B's threshold, without the profiles; ``--seed 1``
+  another seed of the initial noise (``..._seed1.json``).
 * ``bl-physics`` writes ``docs/data/pulses_bl_physics.json``: the PDE with
   exactly the boundary layer's physics, i.e. the same scene with
   ``saturation=false`` (active stress zeta1 rho) and ``turnover=false`` (the
@@ -89,23 +90,23 @@ def single(path: str, *, t_total=100.0, perturbation=1e-3) -> dict:
     return data
 
 
-def onset(path: str, *, B=5.0, t_total=150.0, perturbation=1e-3, step=0.25) -> dict:
+def onset(path: str, *, B=5.0, t_total=150.0, perturbation=1e-3, step=0.25, seed=0) -> dict:
     """The sweeps up and down at one B (at B = 5 from zeta1 = 10, else from 1.5 below the linear threshold)."""
     from stchaos import provenance
 
     lin = bp.linear_threshold(B, bp.FINE)
     data = {"provenance": provenance.record(), "linear_threshold_fine_grid": lin,
             "settings": {"t_total": t_total, "t_window": 10.0, "perturbation": perturbation, "step": step,
-                         "B": B, "grid": bp.FINE, "dt": 5e-4}, "points": []}
-    rng = np.random.default_rng(5000 + int(10 * B) - 50)  # 5000 at B = 5, as first run
+                         "B": B, "grid": bp.FINE, "dt": 5e-4, "seed": seed}, "points": []}
+    rng = np.random.default_rng(5000 + int(10 * B) - 50 + 1000 * seed)  # 5000 at B = 5, seed 0, as first run
     t0 = time.perf_counter()
     params = {**bp.TRANSLATION, **bp.FINE, "B": B}
-    keep_profiles = B == 5.0  # the B = 5 file was written with them; the others leave them out (size)
+    keep_profiles = B == 5.0 and seed == 0  # the first file was written with them; the others leave them out
 
     def run(z, state, tag):
         start = None if state is None else bp.perturb(state, perturbation, rng)
         out, last = bp.pde_point({**params, "zeta1": float(z)}, start, t_total=t_total, t_window=10.0, dt=5e-4,
-                                 seed=0, tag=tag)
+                                 seed=seed, tag=tag)
         out["zeta1_linear_grid"] = lin["zeta1"]
         if not keep_profiles:
             out.pop("profile", None)
@@ -162,6 +163,7 @@ def main(argv=None) -> None:
     ap.add_argument("--data", default=bp.DATA, help="folder of the JSON files (default docs/data)")
     ap.add_argument("--B", type=float, default=5.0, help="B of part onset (default 5)")
     ap.add_argument("--step", type=float, default=0.25, help="step in zeta1 of part onset (default 0.25)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the initial noise of part onset (default 0)")
     args = ap.parse_args(argv)
     from stchaos import provenance
 
@@ -169,8 +171,9 @@ def main(argv=None) -> None:
     if args.part == "single":
         single(os.path.join(args.data, "pulses_single.json"))
     elif args.part == "onset":
-        name = "pulses_onset_fine.json" if args.B == 5.0 else f"pulses_onset_fine_B{args.B:g}.json"
-        onset(os.path.join(args.data, name), B=args.B, step=args.step)
+        name = "pulses_onset_fine" + ("" if args.B == 5.0 else f"_B{args.B:g}") + \
+            ("" if args.seed == 0 else f"_seed{args.seed}") + ".json"
+        onset(os.path.join(args.data, name), B=args.B, step=args.step, seed=args.seed)
     else:
         bl_physics(os.path.join(args.data, "pulses_bl_physics.json"))
 
