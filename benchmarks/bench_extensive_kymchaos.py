@@ -125,7 +125,6 @@ def main(argv=None) -> int:
     summary = None
     for _ in range(args.max_chunks):
         chunk = run_chunk(args)
-        chunk.pop("stdout")
         chunks.append(chunk)
         save_chunks(log, chunks)
         summary = write_outputs(args, chunks)

@@ -188,7 +188,7 @@ def write_outputs(args, name: str, chunks: list) -> dict:
         "multistable": [{"values": c["values"], "phases": c["phases"]} for c in cells if c["phase"] == MULTISTABLE],
         "cost": cost(dia.points, pending, args.workers), "cells": cells,
         "campaign": {"command": "stchaos " + " ".join(command(args, name)),
-                     "chunks": [{k: v for k, v in ch.items() if k != "stdout"} for ch in chunks],
+                     "chunks": chunks,
                      "wall_s_total": float(sum(ch["wall_s"] for ch in chunks))},
     }
     found: list = []
@@ -226,7 +226,6 @@ def main(argv=None) -> int:
             cmd[cmd.index("--out") + 1] = str(where["out"].resolve())
             chunk = dict(run_chunk(cmd, left), diagram=name, done_before=summary["n_done"])
             ran = True
-            chunk.pop("stdout")
             chunks.append(chunk)
             save_chunks(where["log"], chunks)
             summary = summaries[name] = write_outputs(args, name, chunks)

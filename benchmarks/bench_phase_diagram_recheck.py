@@ -37,10 +37,14 @@ import bench_phase_diagram_paper as paper  # noqa: E402
 from chunked import run_chunk, shown, stchaos_command  # noqa: E402
 
 
+#: the longer averaging time by default (the summaries of other T are named ``..._T<T>``)
+T_DEFAULT = 1500.0
+
+
 def parse(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--only", choices=sorted(paper.DIAGRAMS), default="catch", help="which diagram (default catch)")
-    p.add_argument("--t-spectrum", type=float, default=1500.0, help="the longer averaging time T (default 1500)")
+    p.add_argument("--t-spectrum", type=float, default=T_DEFAULT, help=f"the longer averaging time T (default {T_DEFAULT:g})")
     p.add_argument("--minutes", type=float, default=60.0, help="wall time for all the reruns (default 60)")
     p.add_argument("--outdir", default=str(ROOT / "campaign" / "recheck"), help="the reruns' files")
     p.add_argument("--data-dir", default=str(ROOT / "docs" / "data"), help="where the summaries are")
@@ -65,15 +69,21 @@ def candidates(summary: dict) -> list:
     return sorted(out, key=lambda c: -c["lambda1"])  # the likeliest chaos first
 
 
-def rerun(args, name: str, cand: dict, seconds: float) -> dict:
-    """One seed again with the longer T; its own file, so a finished seed is read back, not recomputed."""
+def rerun(args, name: str, cand: dict, numerics: dict, seconds: float) -> dict:
+    """One seed again with the summary's numerics but the longer T; its own file, so a finished seed is read back,
+    not recomputed."""
     from stchaos.elastomer.phase_diagram import stored_diagram
 
+    if numerics["dt"] != paper.DIAGRAMS[name]["dt"]:
+        raise SystemExit(f"the {name} summary was run with dt={numerics['dt']:g}, the campaign script now uses "
+                         f"dt={paper.DIAGRAMS[name]['dt']:g}: rerun the campaign first")
     v = cand["values"]
     tag = f"{name}_zeta1={v['zeta1']:g}_B={v['B']:g}_seed={cand['seed']}{_suffix(args)}"
     out = Path(args.outdir) / f"{tag}.h5"
     pargs = paper.parse(["--zeta1", f"{v['zeta1']:g}", "--B", f"{v['B']:g}", "--seeds", str(cand["seed"]),
-                         "--t-spectrum", f"{args.t_spectrum:g}", "--workers", "1", "--outdir", args.outdir])
+                         "--t-total", f"{numerics['t_total']:g}", "--t-window", f"{numerics['t_window']:g}",
+                         "--t-align", f"{numerics['t_align']:g}", "--t-spectrum", f"{args.t_spectrum:g}",
+                         "--workers", "1", "--outdir", args.outdir])
     vary = paper.grid(pargs)
     dia = stored_diagram(out, paper.DIAGRAMS[name]["scene"], vary)
     chunk = None
@@ -81,7 +91,6 @@ def rerun(args, name: str, cand: dict, seconds: float) -> dict:
         cmd = stchaos_command(*paper.command(pargs, name))
         cmd[cmd.index("--out") + 1] = str(out.resolve())
         chunk = run_chunk(cmd, seconds)
-        chunk.pop("stdout")
         dia = stored_diagram(out, paper.DIAGRAMS[name]["scene"], vary)
     p = dia.points[0]
     return {"values": v, "seed": cand["seed"], "file": shown(out),
@@ -92,14 +101,18 @@ def rerun(args, name: str, cand: dict, seconds: float) -> dict:
 
 
 def _suffix(args) -> str:
-    return "" if args.t_spectrum == 1500.0 else f"_T{args.t_spectrum:g}"
+    return "" if args.t_spectrum == T_DEFAULT else f"_T{args.t_spectrum:g}"
 
 
 def _selected(cands: list, points) -> list:
     if not points:
         return cands
     wanted = {tuple(float(x) for x in p.split(",")) for p in points}
-    return [c for c in cands if (c["values"]["zeta1"], c["values"]["B"], float(c["seed"])) in wanted]
+    chosen = [c for c in cands if (c["values"]["zeta1"], c["values"]["B"], float(c["seed"])) in wanted]
+    if len(chosen) < len(wanted):
+        print(f"  {len(wanted) - len(chosen)} of the --points are not candidates (or not on the grid): skipped",
+              file=sys.stderr)
+    return chosen
 
 
 def main(argv=None) -> int:
@@ -112,13 +125,18 @@ def main(argv=None) -> int:
     cands = _selected(candidates(summary), args.points)
     print(f"{name}: {len(cands)} seeds with lambda1 beyond the bar and the floor, not chaotic", file=sys.stderr)
     deadline = time.perf_counter() + args.minutes * 60
-    rows = []
+    rows, failed = [], False
     for cand in cands:
         left = deadline - time.perf_counter()
         if left < 1.0:
             break
-        row = rerun(args, name, cand, left)
+        row = rerun(args, name, cand, summary["numerics"], left)
         rows.append(row)
+        chunk = row["chunk"]
+        if chunk is not None and chunk["finished"] and chunk["returncode"] != 0:  # failed: keep what was done
+            print(chunk["stderr_tail"], file=sys.stderr)
+            failed = True
+            break
         s, lg = row["short"], row["long"]
         print(f"  {row['values']} seed {row['seed']}: T = {summary['numerics']['t_spectrum']:g} {s['phase']} "
               f"{s['lambda1']:.4g} +- {s['lambda1_stderr']:.2g}; T = {args.t_spectrum:g} {lg['phase']} "
@@ -132,7 +150,7 @@ def main(argv=None) -> int:
     path = Path(args.data_dir) / f"phase_diagram_{name}_recheck{_suffix(args)}.json"
     write_summary(path, result)
     print(f"wrote {path}", file=sys.stderr)
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

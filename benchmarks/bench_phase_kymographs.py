@@ -30,6 +30,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_phase_diagram_paper as paper  # noqa: E402
+from chunked import shown  # noqa: E402
 
 #: the lowest density the colours resolve (the fields are positive; far below the homogeneous 1/k = 5)
 LOG_FLOOR = 1e-3
@@ -64,9 +65,9 @@ def run_window(name: str, summary: dict, zeta1: float, B: float, seed: int):
     """The classified window of one seed, recomputed with the campaign's numerics (no spectrum)."""
     from stchaos.elastomer.phase_diagram import measure_phase
 
-    spec, num = paper.DIAGRAMS[name], summary["numerics"]
-    params = dict(spec["set"], zeta1=zeta1, B=B)
-    res = measure_phase(spec["scene"], params, t_total=num["t_total"], t_window=num["t_window"], dt=num["dt"],
+    num = summary["numerics"]  # the scene, grid and numerics as the campaign ran them
+    params = dict(summary["set"], zeta1=zeta1, B=B)
+    res = measure_phase(summary["scene"], params, t_total=num["t_total"], t_window=num["t_window"], dt=num["dt"],
                         seed=seed, exponents=0)
     return res
 
@@ -98,7 +99,7 @@ def main(argv=None) -> int:
         else:
             rho = np.asarray(res.simulation.fields()["rho"])
             t = np.asarray(res.simulation.times)
-            x = np.arange(rho.shape[1]) * res.parameters["length"] / rho.shape[1]
+            x = np.asarray(res.simulation.x)  # the cell centres
             # logarithmic colours where pulses reach many times the depleted background that carries the pattern
             low = max(float(rho.min()), LOG_FLOOR)
             log = float(rho.max()) > 10 * low
@@ -107,7 +108,7 @@ def main(argv=None) -> int:
             fig.colorbar(im, ax=ax, label="rho (log scale)" if log else "rho")
             lam = stored.get("lambda1")
             if lam is not None:
-                title += f"\nlambda1 = {lam:.3f} +- {stored['lambda1_stderr']:.3f} (T = 200)"
+                title += f"\nlambda1 = {lam:.3f} +- {stored['lambda1_stderr']:.3f} (T = {summary['numerics']['t_spectrum']:g})"
             if stored.get("speed") is not None and stored["phase"] != "contractile collapse":
                 title += f"; speed {stored['speed']:.2f}"
         ax.set_title(title, fontsize=8)
@@ -126,7 +127,7 @@ def main(argv=None) -> int:
     from stchaos.run.campaign import write_summary
 
     record = Path(args.data_dir) / f"phase_kymographs_{name}.json"
-    write_summary(record, {"diagram": name, "figure": paper.shown(path), "panels": panels,
+    write_summary(record, {"diagram": name, "figure": shown(path), "panels": panels,
                            "all_reproduced": all(p["stored_phase"] == p["rerun_phase"] for p in panels)})
     print(f"wrote {path} and {record}", file=sys.stderr)
     return 0

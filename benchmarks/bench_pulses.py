@@ -164,7 +164,7 @@ def _check_same_parameters():
     return {k: (v.item() if hasattr(v, "item") else v) for k, v in vals.items()}
 
 
-def pde_point(params, state, *, t_total, t_window, dt, seed, tag):
+def pde_point(params, state, *, t_total, t_window, dt, seed, tag, profile=True):
     from stchaos.elastomer.linear_stability import discrete_dispersion, scene_values
     from stchaos.elastomer.pulse_speed import measure_pulse_speed
 
@@ -182,13 +182,11 @@ def pde_point(params, state, *, t_total, t_window, dt, seed, tag):
     rho = f["rho"]
     dx = p.dx
     prof = p.profile
-    out.update(p.to_dict())
+    out.update(p.to_dict(profile=profile))  # with the mean comoving profile's arrays, unless profile=False
     out["contrast_start"] = float(np.ptp(rho[0]))
     out["contrast_end"] = float(np.ptp(rho[-1]))
     # myosin in one pulse above the background (the boundary layer's R): the period's excess over rho_min
     out["myosin_per_pulse"] = float(np.sum(prof["rho"] - prof["rho"].min()) * dx / p.copies)
-    out["profile"] = {"xi": prof["xi"].tolist(), "rho": prof["rho"].tolist(), "eps": prof["eps"].tolist(),
-                      "rho_spread": prof["rho_spread"], "eps_spread": prof["eps_spread"]}
     print(json.dumps({k: v for k, v in out.items() if k != "profile"}), flush=True)
     return out, np.asarray(run.simulation.frames[-1]).ravel()
 

@@ -64,7 +64,7 @@ def bump_state(n: int, length: float) -> np.ndarray:
     return np.concatenate([np.zeros(n), rho / rho.mean()])
 
 
-def single(path: str, *, t_total=100.0, perturbation=1e-3) -> dict:
+def single(path: str, *, data_dir: str = bp.DATA, t_total=100.0, perturbation=1e-3) -> dict:
     from stchaos import provenance
 
     data = {"provenance": provenance.record(), "parameters": bp._check_same_parameters(), "bump": BUMP,
@@ -83,7 +83,7 @@ def single(path: str, *, t_total=100.0, perturbation=1e-3) -> dict:
             if last is None or not bp._travelling(out):
                 break
             state = bp.perturb(last, perturbation, rng)
-    data["boundary_layer"] = bp.boundary_layer_at(data["points"], bp._load(os.path.join(bp.DATA,
+    data["boundary_layer"] = bp.boundary_layer_at(data["points"], bp._load(os.path.join(data_dir,
                                                                                      "pulses_reductions.json")))
     data["wall_s"] = time.perf_counter() - t0
     bp._write(path, data)
@@ -106,10 +106,8 @@ def onset(path: str, *, B=5.0, t_total=150.0, perturbation=1e-3, step=0.25, seed
     def run(z, state, tag):
         start = None if state is None else bp.perturb(state, perturbation, rng)
         out, last = bp.pde_point({**params, "zeta1": float(z)}, start, t_total=t_total, t_window=10.0, dt=5e-4,
-                                 seed=seed, tag=tag)
+                                 seed=seed, tag=tag, profile=keep_profiles)
         out["zeta1_linear_grid"] = lin["zeta1"]
-        if not keep_profiles:
-            out.pop("profile", None)
         data["points"].append(out)
         bp._write(path, data)
         return out, last
@@ -134,7 +132,8 @@ def onset(path: str, *, B=5.0, t_total=150.0, perturbation=1e-3, step=0.25, seed
     return data
 
 
-def bl_physics(path: str, *, zeta1s=(5.0, 5.5, 6.0, 6.5, 7.0, 7.5), grids=(256, 512, 1024), t_total=40.0) -> dict:
+def bl_physics(path: str, *, data_dir: str = bp.DATA, zeta1s=(5.0, 5.5, 6.0, 6.5, 7.0, 7.5), grids=(256, 512, 1024),
+               t_total=40.0) -> dict:
     from stchaos import provenance
 
     data = {"provenance": provenance.record(), "bump": BUMP,
@@ -146,11 +145,10 @@ def bl_physics(path: str, *, zeta1s=(5.0, 5.5, 6.0, 6.5, 7.0, 7.5), grids=(256, 
             params = {**bp.TRANSLATION, "n": n, "order": 4, "length": 10.0, "B": 5.0, "zeta1": float(z),
                       "saturation": False, "turnover": False}
             out, _ = bp.pde_point(params, bump_state(n, 10.0), t_total=t_total, t_window=10.0, dt=2.5e-4 * 256 / n,
-                                  seed=0, tag=f"bl-physics n={n}")
-            out.pop("profile", None)  # 2 x 1024 floats per point: the speeds and peaks are what is compared
+                                  seed=0, tag=f"bl-physics n={n}", profile=False)  # 2 x 1024 floats a point
             data["points"].append(out)
             bp._write(path, data)
-    data["boundary_layer"] = bp.boundary_layer_at(data["points"], bp._load(os.path.join(bp.DATA,
+    data["boundary_layer"] = bp.boundary_layer_at(data["points"], bp._load(os.path.join(data_dir,
                                                                                      "pulses_reductions.json")))
     data["wall_s"] = time.perf_counter() - t0
     bp._write(path, data)
@@ -169,13 +167,13 @@ def main(argv=None) -> None:
 
     provenance.set_command(["benchmarks/bench_pulses_fine.py", *(argv if argv is not None else sys.argv[1:])])
     if args.part == "single":
-        single(os.path.join(args.data, "pulses_single.json"))
+        single(os.path.join(args.data, "pulses_single.json"), data_dir=args.data)
     elif args.part == "onset":
         name = "pulses_onset_fine" + ("" if args.B == 5.0 else f"_B{args.B:g}") + \
             ("" if args.seed == 0 else f"_seed{args.seed}") + ".json"
         onset(os.path.join(args.data, name), B=args.B, step=args.step, seed=args.seed)
     else:
-        bl_physics(os.path.join(args.data, "pulses_bl_physics.json"))
+        bl_physics(os.path.join(args.data, "pulses_bl_physics.json"), data_dir=args.data)
 
 
 if __name__ == "__main__":

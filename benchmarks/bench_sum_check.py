@@ -70,6 +70,7 @@ from solvers.schemes import SCHEMES, make_stepper, tableaux
 from solvers.schemes.rk import ExplicitRK
 from solvers.step_determinant import imex_step_reference, mean_step_log_det, tangent_basis, uncompiled
 from solvers.system import Kernels
+from stchaos.models.checks import ROUND_OFF_TOLERANCE
 from stchaos.models.numerics import whole_steps
 from stchaos.models.systems import get_system
 from stchaos.models.systems.elastomer import EFFECTS
@@ -191,9 +192,9 @@ def measure(target, params, scheme, t_avg, kernels_override, dt_factor):
 # --- the discrete identity of the elastomer's IMEX step, every effect combination ---------------------------------
 
 #: relative tolerance of S = L and L = R (the same product of step Jacobians, factorised or assembled two ways):
-#: a million ulps, as stchaos.models.checks.ROUND_OFF_TOLERANCE; measured at n = 16 the differences stay below
+#: a million ulps, the checks' round-off tolerance; measured at n = 16 the differences stay below
 #: 1e-12 (docs/numerics.md), while one wrong coefficient of a tangent changes log|det| by far more than 1e-6
-IDENTITY_TOLERANCE = 1e6 * float(np.finfo(float).eps)
+IDENTITY_TOLERANCE = ROUND_OFF_TOLERANCE
 
 
 def elastomer_split(system):

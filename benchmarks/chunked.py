@@ -8,7 +8,7 @@ grace period) and the next chunk, the same command again, resumes from the
 file. :func:`load_chunks` and :func:`save_chunks` keep the log of the chunks
 (their wall times, the machine's load, whether they finished) beside the file.
 
-Used by ``bench_extensive_kymchaos.py`` and ``bench_phase_diagram_paper.py``.
+Used by ``bench_extensive_kymchaos.py``, ``bench_phase_diagram_paper.py`` and ``bench_phase_diagram_recheck.py``.
 """
 
 from __future__ import annotations
@@ -50,26 +50,28 @@ def run_chunk(cmd: list, seconds: float, grace_s: float = GRACE_S) -> dict:
         ``wall_s``, ``load_before``, ``load_after`` (1-minute load averages),
         ``finished`` (ran to its end within the time), ``returncode`` (130 for
         an interrupted ``stchaos`` command), ``stderr_tail`` (its last 2000
-        characters) and ``stdout`` (not for the log: what the child printed).
+        characters) and ``command`` (what ran, without the interpreter's path).
+        What the child prints on stdout is not kept (its results are in its
+        ``--out`` file).
     """
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     load, t0 = os.getloadavg()[0], time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env,
                             start_new_session=True)
     try:
-        stdout, stderr = proc.communicate(timeout=max(seconds, 0.0))
+        _, stderr = proc.communicate(timeout=max(seconds, 0.0))
         finished = True
     except subprocess.TimeoutExpired:
         finished = False
         os.killpg(proc.pid, signal.SIGINT)  # its own group (start_new_session): the child and its dask workers
         try:
-            stdout, stderr = proc.communicate(timeout=grace_s)
+            _, stderr = proc.communicate(timeout=grace_s)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
-            stdout, stderr = proc.communicate()
+            _, stderr = proc.communicate()
     return {"wall_s": time.perf_counter() - t0, "load_before": load, "load_after": os.getloadavg()[0],
             "finished": finished, "returncode": proc.returncode, "stderr_tail": (stderr or "")[-2000:],
-            "stdout": stdout or ""}
+            "command": " ".join(["python", *map(str, cmd[1:])])}
 
 
 def load_chunks(path) -> list:
@@ -79,6 +81,9 @@ def load_chunks(path) -> list:
 
 
 def save_chunks(path, chunks: list) -> None:
-    """Write the log of the chunks (without their ``stdout``; never NaN)."""
-    rows = [{k: v for k, v in c.items() if k != "stdout"} for c in chunks]
-    Path(path).write_text(json.dumps(rows, allow_nan=False))
+    """Write the log of the chunks (atomically; never NaN)."""
+    from stchaos.storage.atomic import atomic_path
+
+    text = json.dumps(chunks, allow_nan=False)
+    with atomic_path(Path(path)) as tmp:
+        Path(tmp).write_text(text)

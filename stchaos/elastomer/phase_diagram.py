@@ -392,6 +392,13 @@ def failed_phase(status: str) -> str:
     return FAILED
 
 
+def unclassified_point(group: str, values: dict, status: str, phase: str, reason: str, wall_s=None) -> dict:
+    """A point dict (see :class:`PhaseDiagram`) without a classification: failed, or not computed yet."""
+    return {"group": group, "values": values, "status": status, "wall_s": wall_s, "phase": phase, "rule": None,
+            "reason": reason, "notes": [], "features": None, "lambda1": None, "lambda1_stderr": None, "speed": None,
+            "seed": values.get(REPLICA)}
+
+
 def read_phase_points(path) -> dict:
     """group -> point dict (see :class:`PhaseDiagram`) of every point in the phase-diagram file ``path``."""
     import h5py
@@ -405,19 +412,19 @@ def read_phase_points(path) -> dict:
             info = json.loads(group.attrs["phase_json"]) if "phase_json" in group.attrs else None
             wall = float(group.attrs.get("wall_s", float("nan")))
             values = json.loads(group.attrs["point_json"])
-            seed = values.get(REPLICA, ((info or {}).get("numerics") or {}).get(REPLICA))
-            point = {"group": name, "values": values, "status": status,
-                     "wall_s": wall if math.isfinite(wall) else None, "seed": seed}
+            wall_s = wall if math.isfinite(wall) else None
             if info is None:
-                point.update(phase=failed_phase(status) if status != "complete" else FAILED, rule=None,
-                             reason=status, notes=[], features=None, lambda1=None, lambda1_stderr=None, speed=None)
+                point = unclassified_point(name, values, status, failed_phase(status) if status != "complete"
+                                           else FAILED, status, wall_s)
             else:
                 lyap = info.get("lyapunov") or {}
                 feats = info.get("features") or {}
-                point.update(phase=info["phase"], rule=info["rule"], reason=info["reason"], notes=info["notes"],
-                             features=feats or None, lambda1=lyap.get("exponent"),
-                             lambda1_stderr=lyap.get("stderr"), speed=feats.get("speed"),
-                             collapse=info.get("collapse"))
+                point = {"group": name, "values": values, "status": status, "wall_s": wall_s,
+                         "seed": values.get(REPLICA, (info.get("numerics") or {}).get(REPLICA)),
+                         "phase": info["phase"], "rule": info["rule"], "reason": info["reason"],
+                         "notes": info["notes"], "features": feats or None, "lambda1": lyap.get("exponent"),
+                         "lambda1_stderr": lyap.get("stderr"), "speed": feats.get("speed"),
+                         "collapse": info.get("collapse")}
             out[name] = point
     return out
 
@@ -501,10 +508,8 @@ def phase_diagram(target, vary: dict, params: dict | None = None, scheduler=None
     stored = read_phase_points(out)
     points = []
     for rec in res.points:
-        p = dict(stored.get(rec.group) or {"group": rec.group, "values": rec.values, "status": rec.status,
-                                           "phase": failed_phase(rec.status), "rule": None, "reason": rec.status,
-                                           "notes": [], "features": None, "lambda1": None, "lambda1_stderr": None,
-                                           "speed": None, "seed": rec.values.get(REPLICA)})
+        p = dict(stored.get(rec.group) or unclassified_point(rec.group, rec.values, rec.status,
+                                                             failed_phase(rec.status), rec.status))
         p["values"] = rec.values
         p["computed"] = rec.computed
         points.append(p)
@@ -545,9 +550,7 @@ def stored_diagram(path, target, vary: dict | None = None) -> PhaseDiagram:
         values = dict(zip(vary, combo))
         p = stored.get(point_key(values))
         if p is None:
-            p = {"group": point_name(values), "values": values, "status": PENDING, "wall_s": None, "phase": PENDING,
-                 "rule": None, "reason": "not computed yet", "notes": [], "features": None, "lambda1": None,
-                 "lambda1_stderr": None, "speed": None, "seed": values.get(REPLICA)}
+            p = unclassified_point(point_name(values), values, PENDING, PENDING, "not computed yet")
         points.append(dict(p, computed=p["phase"] != PENDING))
     return PhaseDiagram(target=str(target), out=str(path), vary={k: list(v) for k, v in vary.items()}, points=points,
                         computed=sum(p["computed"] for p in points))

@@ -97,7 +97,8 @@ def _rhs(X, y, c2, c3, v, A, zeta1):
 
 # The closed forms.  Every order is a polynomial in Y = sqrt(c2) X, g = exp(-Y^2/2), e1 = erf(Y/sqrt(2)) and
 # e2 = erf(Y), a ring closed under d/dY (g' = -Y g, e1' = sqrt(2/pi) g, e2' = (2/sqrt(pi)) g^2); integration by
-# parts maps each monomial Y^n g^k e1^m e2^j of the hierarchy's integrands back into it.
+# parts maps each monomial Y^n g^k e1^m e2^j of the hierarchy's integrands back into it. Written here because
+# sympy's integrate leaves such integrals unevaluated (Y g e1, e1^2, Y^3 g e1 with sympy 1.14.0: measured).
 
 
 def _ring_integral(sp, f, gens):

@@ -162,8 +162,11 @@ def test_each_surrogate_gets_the_procedure_the_data_get():
     assert t.statistic["value"] == by_hand(x[a:b])
     surrogates = iaaft(x[a:b], 5, np.random.default_rng(2)).values
     np.testing.assert_array_equal(t.surrogate_statistics, np.sort([by_hand(s) for s in surrogates]))
+    assert all(fallback_embedding(s)[0] != t.statistic["dim"] for s in surrogates)  # their own choice differs
     given = chaos_test(x, None, None, dim=t.statistic["dim"], delay=t.statistic["delay"], n_surrogates=5, seed=2)
     assert given.statistic["embedding_choice"] == "given" and given.statistic["value"] == t.statistic["value"]
+    # a given embedding is held fixed on the surrogates: their statistics differ from the re-chosen ones
+    assert not np.array_equal(given.surrogate_statistics, t.surrogate_statistics)
 
 
 def test_too_short_is_undecided():
@@ -203,9 +206,12 @@ def test_periodic_prediction_error_sees_the_seam():
     for x, worse in ((whole, False), (cut, True)):
         p = prediction_error(x, 3, 10, 10, theiler=5, references=seam, periodic=True)
         assert (p > 0.05) == worse, p
-    # with all references the seam's share is small, and the plain error on the exactly periodic sine agrees
+    # with all references: on the exactly periodic sine both errors are round-off; on the cut one the seam's
+    # references cost the periodic error much more than the plain error's
     p, q = (prediction_error(whole, 3, 10, 10, theiler=5, periodic=b) for b in (True, False))
-    assert p < 0.01 and q < 0.01
+    assert p < 1e-10 and q < 1e-10
+    p, q = (prediction_error(cut, 3, 10, 10, theiler=5, periodic=b) for b in (True, False))
+    assert p > 10 * q
 
 
 def test_the_chaos_test_on_the_periodic_continuation():

@@ -28,8 +28,9 @@ def test_distance_ranks_pick_the_first_rank_at_each_factor():
     assert distance_ranks(d) == [(3, 2.5), (5, 4.5)]
     # never reached: the farthest rank, once
     assert distance_ranks(np.tile([1.0, 1.2, 1.3], (3, 1))) == [(3, 1.3)]
-    # rows with missing neighbours (inf) are left out; a zero nearest distance gives no alternatives
-    d = np.vstack([np.tile([1.0, 2.0, 4.0], (5, 1)), [1.0, np.inf, np.inf]])
+    # rows with missing neighbours (inf) are left out (here the majority: kept, they would make the medians inf
+    # and leave no alternatives); a zero nearest distance gives no alternatives
+    d = np.vstack([np.tile([1.0, 2.0, 4.0], (3, 1)), np.tile([1.0, np.inf, np.inf], (4, 1))])
     assert distance_ranks(d) == [(2, 2.0), (3, 4.0)]
     assert distance_ranks(np.zeros((4, 3))) == []
 

@@ -270,9 +270,9 @@ def test_cli_refuses_a_system_without_fields(tmp_path, capsys):
 
 # --- seeds: the cells of a diagram ---------------------------------------------------------------------------
 
-def _point(zeta1, seed, phase, lambda1=None, speed=None):
+def _point(zeta1, seed, phase, lambda1=None, speed=None, stderr=0.01):
     return {"group": f"zeta1={zeta1},seed={seed}", "values": {"zeta1": zeta1, "seed": seed}, "phase": phase,
-            "seed": seed, "lambda1": lambda1, "lambda1_stderr": None if lambda1 is None else 0.01, "speed": speed}
+            "seed": seed, "lambda1": lambda1, "lambda1_stderr": None if lambda1 is None else stderr, "speed": speed}
 
 
 def test_seeds_of_a_cell_combine_agree_or_multistable_and_failed_seeds_do_not_vote():
@@ -281,14 +281,15 @@ def test_seeds_of_a_cell_combine_agree_or_multistable_and_failed_seeds_do_not_vo
     assert combine_seeds(["failed", "travelling pulse"]) == "travelling pulse"
     assert combine_seeds(["failed", PENDING]) == "failed" and combine_seeds([PENDING, PENDING]) == PENDING
     points = [_point(2.0, 0, "segregated"), _point(2.0, 1, "segregated"),
-              _point(4.0, 0, "chaotic", 0.05), _point(4.0, 1, "oscillatory", 0.01, speed=-1.5),
+              _point(4.0, 0, "oscillatory", 0.01, speed=-1.5), _point(4.0, 1, "chaotic", 0.05, speed=2.0, stderr=0.02),
               _point(6.0, 0, "failed"), _point(6.0, 1, "travelling pulse", speed=5.6)]
     dia = PhaseDiagram("pulse", "x.h5", {"zeta1": [2.0, 4.0, 6.0], "seed": [0, 1]}, points)
     cells = dia.cells()
     assert [c["values"] for c in cells] == [{"zeta1": 2.0}, {"zeta1": 4.0}, {"zeta1": 6.0}]
     assert [c["phase"] for c in cells] == ["segregated", MULTISTABLE, "travelling pulse"]
-    assert cells[1]["phases"] == ["chaotic", "oscillatory"] and cells[1]["seeds"] == [0, 1]
-    assert cells[1]["lambda1"] == 0.05 and cells[1]["speed"] == -1.5  # the largest exponent; the first speed
+    assert cells[1]["phases"] == ["oscillatory", "chaotic"] and cells[1]["seeds"] == [0, 1]
+    # the largest exponent (the second seed's, with its error); the first seed's speed
+    assert cells[1]["lambda1"] == 0.05 and cells[1]["lambda1_stderr"] == 0.02 and cells[1]["speed"] == -1.5
     assert [c["complete"] for c in cells] == [True, True, False]
     d = dia.to_dict()
     assert d["n_cells"] == 3 and d["cell_counts"] == {"segregated": 1, MULTISTABLE: 1, "travelling pulse": 1}

@@ -10,24 +10,6 @@ from stchaos.errors import InputError
 C2, V, D = 8.03, -5.3, 0.5  # the paper's fitted c2 and v (any c2 > 0, v < 0 would do for the hierarchy checks)
 
 
-def test_each_order_solves_its_equation():
-    """Finite differences of the returned orders against the O(1), O(Delta), O(Delta^2) inner equations."""
-    X = np.linspace(-1.5, 1.5, 3001)
-    s = bl.inner(X, C2, V)
-    A, zeta1 = 5.0, 4.0
-    d = lambda f: np.gradient(f, X, edge_order=2)  # noqa: E731
-    eps0, eps1, eps2, rho0, rho1, rho2 = s.eps0, s.eps1, s.eps2, s.rho0, s.rho1, s.rho2
-    inner_ = slice(5, -5)
-    checks = [d(rho0) + rho0 * (1 + eps0),  # rho_X = -rho (1 + eps) at each order (v < 0)
-              d(rho1) + rho1 * (1 + eps0) + rho0 * eps1,
-              d(rho2) + rho2 * (1 + eps0) + rho1 * eps1 + rho0 * eps2,
-              V * d(d(eps1)) + A * d(eps0) + zeta1 * d(rho0),  # v eps_XX = Delta^2 v eps - Delta (A eps_X + zeta1 rho_X)
-              V * d(d(eps2)) - V * eps0 + A * d(eps1) + zeta1 * d(rho1)]
-    for res, scale in zip(checks, (rho0, rho1, rho2, eps1, eps2)):
-        assert np.max(np.abs(res[inner_])) < 1e-3 * np.max(np.abs(scale))
-    assert np.trapezoid(rho0, X) * s.delta == pytest.approx(10.0, rel=1e-4)  # int rho0 dxi = R (tails beyond |X| = 1.5: 2e-5)
-
-
 def test_printed_inner_solutions_are_reproduced():
     X = np.linspace(-2.0, 2.0, 41)
     mine = bl.inner(X, C2, V)
@@ -59,13 +41,16 @@ def test_right_moving_only():
 
 
 def test_speed_curve_continues_by_newton_with_step_halving():
-    """One step from zeta1 = 4 to 8 is halved until Newton converges; the same solution as small steps."""
-    big = bl.speed_curve("zeta1", [4.0, 8.0], order=1)
-    small = bl.speed_curve("zeta1", [4.0, 6.0, 8.0], order=1)
+    """One step from zeta1 = 4 to 20 fails for Newton and is halved until it converges; the same solution as
+    small steps."""
+    assert bl.speed_curve("zeta1", [4.0, 20.0], order=1, max_halvings=0)[-1] is None  # the one step fails
+    big = bl.speed_curve("zeta1", [4.0, 20.0], order=1)
+    small = bl.speed_curve("zeta1", [4.0, 8.0, 12.0, 16.0, 20.0], order=1)
     for f in (big[-1], small[-1]):
         assert f is not None and np.max(np.abs(f.residual)) < 1e-9
     assert big[-1].constants["v"] == pytest.approx(small[-1].constants["v"], abs=1e-8)
-    assert big[-1].constants["v"] == pytest.approx(-9.668, abs=2e-3)  # bench_pulses.py --part reductions
+    # regression value of this code (bench_pulses.py --part reductions: |v| = 9.668 at 8), not a reference
+    assert small[1].constants["v"] == pytest.approx(-9.668, abs=2e-3)
     assert [f.constants["v"] for f in small] == sorted(f.constants["v"] for f in small)[::-1]  # |v| grows
 
 
@@ -106,6 +91,7 @@ def test_hierarchy_is_the_expansion_of_the_comoving_equations():
             scale = sum(np.max(np.abs(value(t))) for t in sp.Add.make_args(term))  # the largest parts' size
             scale = max(scale, np.max(np.abs(s.eps0)))  # v eps0'' = 0 alone: the round-off of d(d(eps0))
             assert np.max(np.abs(value(term))) < 1e-7 * scale, (eq is strain, n)
+    assert np.trapezoid(s.rho0, X) * s.delta == pytest.approx(10.0, rel=1e-4)  # int rho0 dxi = R (tails: 2e-5)
 
 
 def test_second_order_fields_by_quadrature_and_the_two_methods_agree():
@@ -142,6 +128,7 @@ def test_printed_rho2_is_reproduced_after_three_corrections():
         assert np.max(np.abs(corrected - mine)) < 1e-9 * np.max(np.abs(mine))
         printed = blp.printed_rho2(X * Dp / abs(v), c2, v, params, as_printed=True)
         assert abs(printed[20]) > 50 * np.max(np.abs(mine))  # at X = 0, where rho2 = 0
+    # a regression value of the transcription as printed (it must be 0 there), not an independent reference
     assert blp.printed_rho2(0.0, C2, V, as_printed=True) == pytest.approx(45601.54, rel=1e-6)
 
 
@@ -149,6 +136,7 @@ def test_second_order_branch_folds_before_the_second_order():
     """Switching the second-order terms on (weight s) from the first-order solution: the branch turns back at
     s = 0.954 < 1, so no second-order solution is connected to the first-order one (bench_pulses_bl2.py)."""
     h = bl.order_homotopy()
+    # the fold and its v: regression values of this code (bench_pulses_bl2.py), not independent references
     assert h.second_order is None and h.fold == pytest.approx(0.95373, abs=2e-4)
     assert np.max(h.s) < 0.954 and h.s[-1] < h.fold - 0.04  # it turned back
     assert h.fold_constants["v"] == pytest.approx(-6.794, abs=2e-3)

@@ -76,7 +76,8 @@ def test_onset_from_below_has_a_finite_speed_and_a_vanishing_amplitude():
     """zeta1^trans at B = 2 found from below (a scan from zeta1 = 40 finds no stable pulse at B = 2): the branch
     leaves the homogeneous state (amplitude -> 0) at a finite speed, the paper's discontinuous transition."""
     z, f = pt.translation_onset({"B": 2.0}, zeta1_values=[11.0, 12.0], tol=2e-3)
-    assert z == pytest.approx(11.553, abs=3e-3)  # docs/travelling-pulses.md, bench_pulses.py --part reductions
+    # regression values of this code (docs/travelling-pulses.md, bench_pulses.py --part reductions), not references
+    assert z == pytest.approx(11.553, abs=3e-3)
     assert f.p0 ** 2 + f.p1 ** 2 < 1e-4 and f.speed == pytest.approx(0.844, abs=0.01)
     assert pt.translation_onset({"B": 2.0}, zeta1_values=[12.0, 13.0])[0] is None  # the scan started above onset
 
@@ -85,6 +86,6 @@ def test_the_slaved_system_has_a_pole_on_the_branch():
     """Between zeta1 = 27 and 28 (B = 5) the branch goes on smoothly, but an eigenvalue of the slaved (g0, g1)
     system passes through infinity: stable_2d flips without a bifurcation of the fixed point."""
     a, b = pt.continue_branch(values=[27.0, 28.0], start=(0.8711, -1.025, 2.011))
-    assert b.speed - a.speed == pytest.approx(0.051, abs=0.005) and abs(b.p0 - a.p0) < 0.05
+    assert b.speed - a.speed == pytest.approx(0.051, abs=0.005) and abs(b.p0 - a.p0) < 0.05  # regression value
     assert a.stable_2d and not b.stable_2d
     assert min(z.real for z in a.eigenvalues_2d) < -1000 and max(z.real for z in b.eigenvalues_2d) > 300

@@ -67,10 +67,15 @@ def test_a_qr_interval_too_long_for_the_spread_is_said():
     res = lyapunov_spectrum("lorenz63", qr_every=200, t_total=400.0, t_transient=50.0, t_align=20.0)
     qr = res.qr_interval_check
     assert not qr["ok"] and qr["spread_per_interval"] == pytest.approx(31.0, rel=0.05)
-    # the suggestion halves the larger spread, here the 95th percentile of single intervals' (0.59 on the mean's)
+    # the 95th percentile of the single intervals' spread, from its definition on the run's local exponents
+    loc = np.asarray(res.lyapunov.local_exponents)
     p95 = qr["spread_per_interval_p95"]
-    assert p95 > qr["spread_per_interval"]
+    assert p95 == pytest.approx(np.percentile((loc.max(axis=1) - loc.min(axis=1)) * 2.0, 95), rel=1e-12)
+    assert p95 > qr["spread_per_interval"] and qr["share_beyond_limit"] == pytest.approx(
+        np.mean((loc.max(axis=1) - loc.min(axis=1)) * 2.0 > math.log(1e8)))
+    # the suggestion halves the larger spread: shorter than the 0.59 that the mean exponents' spread would give
     assert qr["suggested_qr_time"] == pytest.approx(math.floor(50 * math.log(1e8) * 2.0 / p95) / 100)
+    assert qr["suggested_qr_time"] < 0.59
     assert any("QR interval" in w and f"qr_time={qr['suggested_qr_time']:g}" in w for w in res.warnings)
 
 
